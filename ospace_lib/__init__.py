@@ -1,0 +1,16 @@
+"""ospace_lib: conversational group detection through o-space heatmaps.
+
+The pipeline, in the order of the notebooks: :mod:`~ospace_lib.datasets` (frames and
+groups), :mod:`~ospace_lib.metrics` (the standard score), :mod:`~ospace_lib.baselines`
+(GCFF), then the paper's model.
+"""
+
+from .datasets import Dataset, DatasetError, Frame, find_dataset, load_dataset, seq_split, sequential_folds
+from .metrics import f1_at, score_both, score_frames
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Dataset", "DatasetError", "Frame", "find_dataset", "load_dataset", "seq_split",
+    "sequential_folds", "f1_at", "score_both", "score_frames",
+]

@@ -1,0 +1,141 @@
+"""Command line: ``python -m ospace_lib {fetch,predict,score,train,reproduce} ...``.
+
+Every error a user can cause (unknown dataset, unreadable file, frames missing from a
+prediction file) ends the program with status 2 and one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["main"]
+
+
+class CliError(Exception):
+    """An error to report in one line."""
+
+
+def _load(name, angle="head"):
+    from .datasets import load_dataset
+
+    return load_dataset(name, angle=angle)
+
+
+def cmd_fetch(args):
+    from .fetch import fetch
+
+    for name in args.names:
+        path = fetch(name)
+        print(f"{name}: {path}")
+
+
+def cmd_predict(args):
+    from .predictions import write_predictions
+
+    ds = _load(args.data, args.angle)
+    if args.method == "gcff":
+        from .baselines.gcff import GCFF
+
+        stride = args.stride if args.stride is not None else ds.stride
+        mdl = args.mdl if args.mdl is not None else ds.mdl
+        if stride is None or mdl is None:
+            raise CliError(f"{ds.name} has no published GCFF parameters (settings_gc.mat); give --stride and --mdl")
+        groups = GCFF(stride=stride, mdl=mdl).predict(ds.frames)
+    elif args.method == "model":
+        if not args.model:
+            raise CliError("--method model needs --model CKPT")
+        from .detector import GroupDetector
+
+        det = GroupDetector.load(args.model)
+        groups = det.predict_frames(ds.frames, room_extent=ds.extent)
+    else:  # argparse restricts choices
+        raise CliError(f"unknown method {args.method!r}")
+    write_predictions(args.out, ds.frames, groups)
+    print(f"wrote {len(ds.frames)} frames to {args.out}", file=sys.stderr)
+
+
+def cmd_score(args):
+    from .predictions import parse_frames, score_prediction_file
+
+    ds = _load(args.data, args.angle)
+    try:
+        sl = parse_frames(args.frames)
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    res = score_prediction_file(ds, args.pred, sl)
+    print(json.dumps(res, indent=None if args.compact else 2))
+
+
+def cmd_train(args):
+    from .train import train_cli
+
+    train_cli(args)
+
+
+def cmd_reproduce(args):
+    from .reproduce import reproduce
+
+    reproduce(out=Path(args.out), quick=args.quick)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m ospace_lib", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    f = sub.add_parser("fetch", help="download named datasets into the user cache")
+    f.add_argument("names", nargs="+")
+    f.set_defaults(func=cmd_fetch)
+
+    pr = sub.add_parser("predict", help="detect groups in every annotated frame, one JSON line each")
+    pr.add_argument("--method", choices=["gcff", "model"], required=True)
+    pr.add_argument("--data", required=True, help="dataset name or folder")
+    pr.add_argument("--out", required=True, help="output .jsonl file")
+    pr.add_argument("--stride", type=float, help="GCFF stride in metres (default: the dataset's own)")
+    pr.add_argument("--mdl", type=float, help="GCFF label cost in square metres (default: the dataset's own)")
+    pr.add_argument("--model", help="checkpoint for --method model")
+    pr.add_argument("--angle", choices=["head", "body"], default="head", help="SALSA: which orientation")
+    pr.set_defaults(func=cmd_predict)
+
+    s = sub.add_parser("score", help="score a prediction file with the GCFF protocol (T=2/3 and T=1)")
+    s.add_argument("--data", required=True)
+    s.add_argument("--pred", required=True)
+    s.add_argument("--frames", help="A:B, a Python slice over the annotated frames in time order")
+    s.add_argument("--angle", choices=["head", "body"], default="head")
+    s.add_argument("--compact", action="store_true", help="one line of JSON")
+    s.set_defaults(func=cmd_score)
+
+    t = sub.add_parser("train", help="train the paper's o-space heatmap model")
+    t.add_argument("--data", action="append", required=True, help="dataset name or folder (repeatable)")
+    t.add_argument("--split", default="seq80", help="seq80 (the paper's 80/10/10) or cv5-fold<k>")
+    t.add_argument("--out", required=True, help="checkpoint file to write")
+    t.add_argument("--weighted", action="store_true", help="weight multi-group frames up (data-imbalance experiment)")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--tune-T", default="2/3", choices=["2/3", "1"], help="tune decoding for F1 at this T")
+    t.add_argument("--epochs", type=int, default=None, help="maximum epochs (default: the library's)")
+    t.set_defaults(func=cmd_train)
+
+    r = sub.add_parser("reproduce", help="run every experiment and write reports/")
+    r.add_argument("--out", default="reports/")
+    r.add_argument("--quick", action="store_true", help="short schedules (for smoke tests)")
+    r.set_defaults(func=cmd_reproduce)
+    return p
+
+
+def main(argv=None) -> int:
+    from .datasets import DatasetError
+    from .fetch import FetchError
+    from .predictions import PredictionError
+
+    args = build_parser().parse_args(argv)
+    try:
+        args.func(args)
+    except (CliError, DatasetError, FetchError, PredictionError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except (OSError, ValueError) as e:
+        print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
+        return 2
+    return 0

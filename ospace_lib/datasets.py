@@ -1,0 +1,597 @@
+"""Annotated f-formation datasets: frames of people and their conversational groups.
+
+Two on-disk formats are read, chosen by what a folder holds:
+
+* GCFF ``.mat`` files (``features.mat``, ``groundtruth.mat``, ``settings_gc.mat``),
+  positions in centimetres;
+* DS_utils text files (``features.txt``, ``group_names.txt``), positions in metres.
+
+Inside the library everything is metres and radians, angles wrapped to (-pi, pi].
+Every problem with a file is a :class:`DatasetError` that names the file and the frame
+or line; nothing is dropped silently.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+__all__ = [
+    "DatasetError",
+    "Frame",
+    "Dataset",
+    "KNOWN_DATASETS",
+    "load_dataset",
+    "find_dataset",
+    "data_roots",
+    "wrap_angle",
+    "seq_split",
+    "sequential_folds",
+    "SPLITS",
+]
+
+CM_PER_M = 100.0
+
+#: Dataset names accepted by :func:`find_dataset`, and where each lives under a data root.
+KNOWN_DATASETS = {
+    "CocktailParty": "gcff/CocktailParty",
+    "CoffeeBreak/Seq1": "gcff/CoffeeBreak/Seq1",
+    "CoffeeBreak/Seq2": "gcff/CoffeeBreak/Seq2",
+    "SALSA": "dsutils/SALSA",
+}
+
+
+class DatasetError(ValueError):
+    """A dataset file is missing, malformed or inconsistent (the message says where)."""
+
+
+def wrap_angle(a):
+    """Wrap angles (radians) to the interval (-pi, pi]."""
+    a = np.asarray(a, dtype=float)
+    w = np.mod(a + np.pi, 2 * np.pi) - np.pi  # [-pi, pi)
+    return np.where(w <= -np.pi, w + 2 * np.pi, w)
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One annotated moment: who stands where, facing where, and (if known) the groups.
+
+    Parameters
+    ----------
+    timestamp : int, float or str
+        The frame's timestamp exactly as the file spells it (used to match predictions).
+    ids : ndarray of int, shape (P,)
+    xy : ndarray of float, shape (P, 2)
+        Floor positions in metres.
+    yaw : ndarray of float, shape (P,)
+        Orientations in radians, wrapped to (-pi, pi].
+    groups : tuple of tuple of int, or None
+        True groups as tuples of ids, singletons included; None when not annotated.
+    """
+
+    timestamp: object
+    ids: np.ndarray
+    xy: np.ndarray
+    yaw: np.ndarray
+    groups: tuple | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "ids", np.asarray(self.ids, dtype=np.int64).reshape(-1))
+        object.__setattr__(self, "xy", np.asarray(self.xy, dtype=float).reshape(-1, 2))
+        object.__setattr__(self, "yaw", wrap_angle(np.asarray(self.yaw, dtype=float).reshape(-1)))
+        if not (len(self.ids) == len(self.xy) == len(self.yaw)):
+            raise ValueError("ids, xy and yaw must have the same length")
+
+    @property
+    def n_people(self) -> int:
+        return len(self.ids)
+
+    @property
+    def annotated(self) -> bool:
+        return self.groups is not None
+
+    @property
+    def conversational_groups(self) -> list[tuple[int, ...]]:
+        """True groups of two or more people (the ones the metric counts)."""
+        if self.groups is None:
+            return []
+        return [g for g in self.groups if len(g) >= 2]
+
+    def replace(self, **changes) -> "Frame":
+        """A copy of the frame with some fields changed."""
+        kw = dict(timestamp=self.timestamp, ids=self.ids, xy=self.xy, yaw=self.yaw, groups=self.groups)
+        kw.update(changes)
+        return Frame(**kw)
+
+    def group_labels(self) -> np.ndarray:
+        """Per-person group index (position in ``groups``), -1 for people in no group."""
+        lab = np.full(self.n_people, -1, dtype=int)
+        pos = {int(i): k for k, i in enumerate(self.ids)}
+        for g, members in enumerate(self.groups or ()):
+            for m in members:
+                lab[pos[int(m)]] = g
+        return lab
+
+    def __repr__(self):
+        ng = "?" if self.groups is None else len(self.conversational_groups)
+        return f"Frame(timestamp={self.timestamp!r}, people={self.n_people}, groups={ng})"
+
+
+@dataclass(eq=False)
+class Dataset:
+    """A sequence of frames from one room.
+
+    Attributes
+    ----------
+    name : str
+    frames : list of Frame
+        In time order.
+    extent : tuple (xmin, ymin, xmax, ymax)
+        The observed floor rectangle in metres.
+    extent_source : str
+        ``"FoV"`` when the files give it, ``"data"`` when derived from the positions.
+    stride, mdl : float or None
+        The published GCFF parameters, in metres and square metres, when the files have
+        them (``settings_gc.mat``).
+    path : Path
+        The folder the dataset was read from.
+    notes : list of str
+        Oddities of the files that were kept as published (for example annotated group
+        members with no features in that frame).
+    """
+
+    name: str
+    frames: list
+    extent: tuple
+    extent_source: str = "data"
+    stride: float | None = None
+    mdl: float | None = None
+    path: Path | None = None
+    units: str = "m"
+    notes: list = field(default_factory=list)
+
+    def __len__(self):
+        return len(self.frames)
+
+    def __getitem__(self, k):
+        return self.frames[k]
+
+    def __iter__(self):
+        return iter(self.frames)
+
+    @property
+    def width(self) -> float:
+        return self.extent[2] - self.extent[0]
+
+    @property
+    def height(self) -> float:
+        return self.extent[3] - self.extent[1]
+
+    def subset(self, sl: slice, name: str | None = None) -> "Dataset":
+        """The same dataset restricted to ``frames[sl]``."""
+        return Dataset(
+            name=name or self.name, frames=list(self.frames[sl]), extent=self.extent,
+            extent_source=self.extent_source, stride=self.stride, mdl=self.mdl,
+            path=self.path, units=self.units, notes=self.notes,
+        )
+
+    def __repr__(self):
+        return f"Dataset({self.name!r}, frames={len(self.frames)}, extent={self.extent})"
+
+
+# --------------------------------------------------------------------------------------
+# validation shared by both formats
+
+
+def _check_frame(src, where, ids, xy, yaw):
+    if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(yaw))):
+        bad = ids[~(np.isfinite(xy).all(axis=1) & np.isfinite(yaw))]
+        raise DatasetError(f"{src}: {where}: non-finite position or orientation for id(s) {bad.tolist()}")
+    uniq, counts = np.unique(ids, return_counts=True)
+    if np.any(counts > 1):
+        raise DatasetError(f"{src}: {where}: duplicate person id(s) {uniq[counts > 1].tolist()}")
+
+
+def _check_groups(src, where, ids, groups, notes):
+    """Check one frame's groups and return them, with two published oddities handled.
+
+    * An annotated member with no features in that frame (Cocktail Party has a few) is
+      kept in its group, as the published evaluation keeps it.
+    * A singleton that repeats a member of a larger group (SALSA has three) is dropped:
+      it adds nothing, and a person cannot be in two groups.
+
+    Each is reported in ``notes``. A person in two groups of two or more is an error.
+    """
+    seen = {}
+    for g in groups:
+        if len(g) >= 2:
+            for m in g:
+                if m in seen or g.count(m) > 1:
+                    raise DatasetError(f"{src}: {where}: person {m} is in two groups")
+                seen[m] = g
+    out = []
+    for g in groups:
+        if len(g) == 1 and g[0] in seen:
+            notes.append(f"{src.name}: {where}: singleton ({g[0]}) repeats a member of {seen[g[0]]}; dropped")
+            continue
+        if len(g) == 1:
+            if g[0] in seen:
+                raise DatasetError(f"{src}: {where}: person {g[0]} is in two groups")
+            seen[g[0]] = g
+        out.append(g)
+    known = set(int(i) for i in ids)
+    missing = [m for g in out for m in g if m not in known]
+    if missing:
+        notes.append(f"{src.name}: {where}: group member(s) {missing} have no features; kept")
+    return tuple(out)
+
+
+def _extent_from_data(frames, cell=0.5, margin=0.5):
+    pts = [f.xy for f in frames if f.n_people]
+    if not pts:
+        return (0.0, 0.0, cell, cell)
+    a = np.concatenate(pts)
+    lo = np.floor((a.min(axis=0) - margin) / cell) * cell
+    hi = np.ceil((a.max(axis=0) + margin) / cell) * cell
+    return (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
+
+
+# --------------------------------------------------------------------------------------
+# GCFF .mat format
+
+
+def _loadmat(path: Path, required: Sequence[str]):
+    import scipy.io
+
+    if not path.is_file():
+        raise DatasetError(f"{path}: file not found")
+    try:
+        m = scipy.io.loadmat(str(path))
+    except Exception as e:  # scipy raises several types for broken files
+        raise DatasetError(f"{path}: not a readable MATLAB file ({type(e).__name__}: {e})") from None
+    for k in required:
+        if k not in m:
+            have = sorted(x for x in m if not x.startswith("__"))
+            raise DatasetError(f"{path}: variable {k!r} missing (file has {have})")
+    return m
+
+
+def _cell_list(path, name, v):
+    v = np.asarray(v)
+    if v.dtype != object:
+        raise DatasetError(f"{path}: {name!r} must be a cell array, got {v.dtype} {v.shape}")
+    return list(v.reshape(-1))
+
+
+def _mat_scalar(x):
+    x = np.asarray(x).reshape(-1)
+    v = x[0].item()
+    return int(v) if float(v).is_integer() else float(v)
+
+
+def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
+    fpath, gpath = folder / "features.mat", folder / "groundtruth.mat"
+    fm = _loadmat(fpath, ["features", "timestamp"])
+    gm = _loadmat(gpath, ["GTgroups", "GTtimestamp"])
+    feats = _cell_list(fpath, "features", fm["features"])
+    ts = np.asarray(fm["timestamp"]).reshape(-1)
+    if len(ts) != len(feats):
+        raise DatasetError(f"{fpath}: {len(feats)} feature frames but {len(ts)} timestamps")
+    gt = _cell_list(gpath, "GTgroups", gm["GTgroups"])
+    gts = np.asarray(gm["GTtimestamp"]).reshape(-1)
+    if len(gts) != len(gt):
+        raise DatasetError(f"{gpath}: {len(gt)} annotated frames but {len(gts)} timestamps")
+
+    index = {}
+    for k, t in enumerate(ts.tolist()):
+        if t in index:
+            raise DatasetError(f"{fpath}: frame {k + 1}: timestamp {t} appears twice")
+        index[t] = k
+    groups_at = {}
+    for k, (t, cell) in enumerate(zip(gts.tolist(), gt)):
+        where = f"annotated frame {k + 1} (timestamp {t})"
+        if t not in index:
+            raise DatasetError(f"{gpath}: {where}: no features with that timestamp in {fpath.name}")
+        try:
+            groups = tuple(
+                tuple(int(round(float(m))) for m in np.asarray(g).reshape(-1))
+                for g in np.asarray(cell, dtype=object).reshape(-1)
+            )
+        except (TypeError, ValueError) as e:
+            raise DatasetError(f"{gpath}: {where}: groups are not lists of ids ({e})") from None
+        groups_at[t] = (groups, where)
+
+    frames, notes = [], []
+    for k, (t, cell) in enumerate(zip(ts.tolist(), feats)):
+        if annotated_only and t not in groups_at:
+            continue
+        where = f"frame {k + 1} (timestamp {t})"
+        a = np.asarray(cell)
+        if a.size == 0:
+            a = np.zeros((0, 4))
+        try:
+            a = a.astype(float)
+        except (TypeError, ValueError):
+            raise DatasetError(f"{fpath}: {where}: features are not numeric") from None
+        if a.ndim != 2 or a.shape[1] < 4:
+            raise DatasetError(f"{fpath}: {where}: expected an N x 4 matrix [id x y orientation], got shape {a.shape}")
+        ids = a[:, 0]
+        if not np.all(np.isfinite(ids)) or np.any(ids != np.round(ids)):
+            raise DatasetError(f"{fpath}: {where}: person ids must be integers")
+        ids = ids.astype(np.int64)
+        xy = a[:, 1:3] / CM_PER_M
+        yaw = a[:, 3]
+        _check_frame(fpath, where, ids, xy, yaw)
+        groups = None
+        if t in groups_at:
+            groups, gwhere = groups_at[t]
+            groups = _check_groups(gpath, gwhere, ids, groups, notes)
+        frames.append(Frame(timestamp=t, ids=ids, xy=xy, yaw=yaw, groups=groups))
+
+    stride = mdl = None
+    spath = folder / "settings_gc.mat"
+    if spath.exists():
+        sm = _loadmat(spath, ["stride", "mdl"])
+        stride = _mat_scalar(sm["stride"]) / CM_PER_M
+        mdl = _mat_scalar(sm["mdl"]) / CM_PER_M**2
+    if "FoV" in fm:
+        fov = np.asarray(fm["FoV"], dtype=float).reshape(-1)
+        if fov.size != 4 or not np.all(np.isfinite(fov)) or fov[2] <= fov[0] or fov[3] <= fov[1]:
+            raise DatasetError(f"{fpath}: FoV must be [xmin ymin xmax ymax], got {fov.tolist()}")
+        extent, source = tuple(float(v) / CM_PER_M for v in fov), "FoV"
+    else:
+        extent, source = _extent_from_data(frames), "data"
+    return Dataset(name=name, frames=frames, extent=extent, extent_source=source,
+                   stride=stride, mdl=mdl, path=folder, units="cm", notes=notes)
+
+
+# --------------------------------------------------------------------------------------
+# DS_utils text format
+
+_ID = re.compile(r"^ID_(\d+)$")
+
+
+def _parse_id(tok, src, where):
+    m = _ID.match(tok)
+    if not m:
+        raise DatasetError(f"{src}: {where}: expected a person id like ID_001, got {tok!r}")
+    return int(m.group(1))
+
+
+def _parse_float(tok, src, where, what):
+    try:
+        return float(tok)
+    except ValueError:
+        raise DatasetError(f"{src}: {where}: {what} {tok!r} is not a number") from None
+
+
+def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> Dataset:
+    fpath, gpath = folder / "features.txt", folder / "group_names.txt"
+    for p in (fpath, gpath):
+        if not p.is_file():
+            raise DatasetError(f"{p}: file not found")
+    if angle not in ("head", "body"):
+        raise ValueError(f"angle must be 'head' or 'body', got {angle!r}")
+
+    rows = []
+    with open(fpath, encoding="utf-8", errors="replace") as fh:
+        lines = [(n, ln.split()) for n, ln in enumerate(fh, 1) if ln.strip()]
+    # Two angles per person (SALSA: head, body) or one (Cocktail Party): decide from the
+    # widest line: tokens between consecutive ids.
+    n_angles = None
+    for n, toks in lines:
+        where = f"line {n}"
+        ts = toks[0]
+        _parse_float(ts, fpath, where, "timestamp")
+        body = [t for t in toks[1:] if t != "fake"]
+        starts = [k for k, t in enumerate(body) if t.startswith("ID_")]
+        if not starts or starts[0] != 0:
+            raise DatasetError(f"{fpath}: {where}: expected 'timestamp ID_xxx x y theta ...'")
+        widths = {b - a for a, b in zip(starts, starts[1:] + [len(body)])}
+        if len(widths) != 1 or widths.pop() not in (4, 5):
+            raise DatasetError(f"{fpath}: {where}: each person needs 'ID x y theta' or 'ID x y head body'")
+        w = starts[1] - starts[0] if len(starts) > 1 else len(body)
+        if n_angles is None:
+            n_angles = w - 3
+        elif w - 3 != n_angles:
+            raise DatasetError(f"{fpath}: {where}: {w - 3} angles per person, earlier lines have {n_angles}")
+        col = 3 if (angle == "head" or n_angles == 1) else 4
+        ids, xy, yaw = [], [], []
+        for s in starts:
+            ids.append(_parse_id(body[s], fpath, where))
+            xy.append([_parse_float(body[s + 1], fpath, where, "x"), _parse_float(body[s + 2], fpath, where, "y")])
+            yaw.append(_parse_float(body[s + col], fpath, where, "angle"))
+        ids, xy, yaw = np.array(ids, dtype=np.int64), np.array(xy, float), np.array(yaw, float)
+        _check_frame(fpath, where, ids, xy, yaw)
+        rows.append((n, ts, ids, xy, yaw))
+
+    groups_at = {}
+    with open(gpath, encoding="utf-8", errors="replace") as fh:
+        for n, ln in enumerate(fh, 1):
+            toks = ln.split()
+            if not toks:
+                continue
+            where = f"line {n}"
+            ts = toks[0]
+            _parse_float(ts, gpath, where, "timestamp")
+            groups, cur = [], None
+            for t in toks[1:]:
+                if t == "<":
+                    if cur is not None:
+                        raise DatasetError(f"{gpath}: {where}: '<' inside a group")
+                    cur = []
+                elif t == ">":
+                    if cur is None:
+                        raise DatasetError(f"{gpath}: {where}: '>' without '<'")
+                    if cur:
+                        groups.append(tuple(cur))
+                    cur = None
+                else:
+                    if cur is None:
+                        raise DatasetError(f"{gpath}: {where}: id {t!r} outside '< ... >'")
+                    cur.append(_parse_id(t, gpath, where))
+            if cur is not None:
+                raise DatasetError(f"{gpath}: {where}: group not closed with '>'")
+            if ts in groups_at:
+                raise DatasetError(f"{gpath}: {where}: timestamp {ts} annotated twice")
+            groups_at[ts] = (tuple(groups), where)
+
+    feat_ts = {}
+    for n, ts, *_ in rows:
+        if ts in feat_ts:
+            raise DatasetError(f"{fpath}: line {n}: timestamp {ts} appears twice (first on line {feat_ts[ts]})")
+        feat_ts[ts] = n
+    for ts, (_, where) in groups_at.items():
+        if ts not in feat_ts:
+            raise DatasetError(f"{gpath}: {where}: timestamp {ts} has no line in {fpath.name}")
+
+    frames, notes = [], []
+    for n, ts, ids, xy, yaw in rows:
+        groups = None
+        if ts in groups_at:
+            groups, gwhere = groups_at[ts]
+            groups = _check_groups(gpath, gwhere, ids, groups, notes)
+        elif annotated_only:
+            continue
+        frames.append((float(ts), Frame(timestamp=_num(ts), ids=ids, xy=xy, yaw=yaw, groups=groups)))
+    frames.sort(key=lambda p: p[0])  # time order (SALSA's file ends with an out-of-order line)
+    frames = [f for _, f in frames]
+    return Dataset(name=name, frames=frames, extent=_extent_from_data(frames), extent_source="data",
+                   path=folder, units="m", notes=notes)
+
+
+def _num(tok: str):
+    """A timestamp token as a number when it is one exactly, else the string."""
+    try:
+        v = int(tok)
+        return v
+    except ValueError:
+        pass
+    return float(tok)
+
+
+# --------------------------------------------------------------------------------------
+# resolution
+
+
+def data_roots() -> list[Path]:
+    """Folders searched for named datasets: ``$OSPACE_DATA`` (``os.pathsep``-separated), then the cache."""
+    from .fetch import cache_dir
+
+    roots = [Path(p).expanduser() for p in os.environ.get("OSPACE_DATA", "").split(os.pathsep) if p]
+    roots.append(cache_dir())
+    return roots
+
+
+def find_dataset(name_or_path) -> Path:
+    """The folder of a dataset given its name or a path.
+
+    A path (absolute, or an existing relative folder) is used as it is. A name from
+    :data:`KNOWN_DATASETS` (or a layout path such as ``gcff/CocktailParty``) is looked up
+    under each of :func:`data_roots`. Raises :class:`DatasetError` when nothing is found.
+    """
+    s = str(name_or_path)
+    p = Path(s).expanduser()
+    if p.is_dir() and (s not in KNOWN_DATASETS or p.is_absolute()):
+        return p
+    if p.is_absolute():
+        raise DatasetError(f"{p}: no such dataset folder")
+    rel = KNOWN_DATASETS.get(s, s)
+    tried = []
+    for root in data_roots():
+        cand = root / rel
+        tried.append(str(cand))
+        if _looks_like_dataset(cand):
+            return cand
+    known = ", ".join(KNOWN_DATASETS)
+    hint = f"python -m ospace_lib fetch {s}" if s in KNOWN_DATASETS else f"known names: {known}"
+    raise DatasetError(f"dataset {s!r} not found (looked in {', '.join(tried) or 'no data roots'}); {hint}")
+
+
+def _looks_like_dataset(folder: Path) -> bool:
+    return (folder / "features.mat").is_file() or (folder / "features.txt").is_file()
+
+
+def _name_for(folder: Path) -> str:
+    parts = folder.resolve().parts
+    for name, rel in KNOWN_DATASETS.items():
+        if tuple(parts[-len(rel.split("/")):]) == tuple(rel.split("/")):
+            return name
+    if len(parts) >= 2 and parts[-2] in ("gcff", "dsutils"):
+        return parts[-1] if parts[-2] == "gcff" else f"{parts[-2]}/{parts[-1]}"
+    return folder.name
+
+
+def load_dataset(name_or_path, *, annotated_only: bool = True, angle: str = "head") -> Dataset:
+    """Load a dataset by name or folder.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``CocktailParty``, ``CoffeeBreak/Seq1``, ``CoffeeBreak/Seq2``, ``SALSA`` or a folder.
+    annotated_only : bool, default True
+        Return only frames that have ground-truth groups.
+    angle : {"head", "body"}
+        Which orientation to use where a file has two (SALSA).
+    """
+    folder = find_dataset(name_or_path)
+    name = str(name_or_path) if str(name_or_path) in KNOWN_DATASETS else _name_for(folder)
+    if (folder / "features.mat").is_file() or (folder / "groundtruth.mat").is_file():
+        return _load_gcff(folder, name, annotated_only)
+    if (folder / "features.txt").is_file() or (folder / "group_names.txt").is_file():
+        return _load_dsutils(folder, name, annotated_only, angle)
+    raise DatasetError(f"{folder}: neither GCFF files (features.mat) nor DS_utils files (features.txt) found")
+
+
+# --------------------------------------------------------------------------------------
+# sequential splits
+
+#: The paper's split: first 80 % train, next 10 % validation, last 10 % test.
+SPLITS = ("train", "val", "test")
+
+
+def seq_split(n: int, fractions=(0.8, 0.1, 0.1)) -> dict[str, slice]:
+    """Sequential train/val/test slices over ``n`` frames in time order (never shuffled).
+
+    >>> seq_split(320)
+    {'train': slice(0, 256, None), 'val': slice(256, 288, None), 'test': slice(288, 320, None)}
+    """
+    if n < 3:
+        raise ValueError(f"need at least 3 frames to split, got {n}")
+    a = int(round(fractions[0] * n))
+    b = int(round((fractions[0] + fractions[1]) * n))
+    return {"train": slice(0, a), "val": slice(a, b), "test": slice(b, n)}
+
+
+def sequential_folds(n: int, k: int = 5) -> list[dict[str, slice | list]]:
+    """``k`` sequential cross-validation folds (the DANTE protocol).
+
+    Fold ``i`` tests on the i-th contiguous block; its validation block is the next one
+    (the previous one for the last fold); everything else trains. Returns, per fold,
+    ``{"test": slice, "val": slice, "train": [slice, ...]}``.
+    """
+    if k < 3 or n < k:
+        raise ValueError(f"need k >= 3 and at least k frames, got k={k}, n={n}")
+    edges = [int(round(i * n / k)) for i in range(k + 1)]
+    blocks = [slice(edges[i], edges[i + 1]) for i in range(k)]
+    out = []
+    for i in range(k):
+        v = i + 1 if i + 1 < k else i - 1
+        train = [blocks[j] for j in range(k) if j not in (i, v)]
+        out.append({"test": blocks[i], "val": blocks[v], "train": _merge(train)})
+    return out
+
+
+def _merge(slices):
+    merged = []
+    for s in sorted(slices, key=lambda s: s.start):
+        if merged and merged[-1].stop == s.start:
+            merged[-1] = slice(merged[-1].start, s.stop)
+        else:
+            merged.append(s)
+    return merged

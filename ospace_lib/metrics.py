@@ -1,0 +1,143 @@
+"""The field's standard group-detection score (GCFF's ``ff_evalgroups``).
+
+Singletons are dropped from both sides. A detected group matches a true group when
+``|intersection| / max(|true|, |detected|) >= T``. Per frame, precision = TP/(TP+FP) and
+recall = TP/(TP+FN), with the published conventions for empty sides:
+
+=================  ==============  =========  ======
+true groups        detected        precision  recall
+=================  ==============  =========  ======
+none               none            1          1
+some               none            1          0
+none               some            0          1
+=================  ==============  =========  ======
+
+Precision and recall are averaged over frames; F1 = 2PR/(P+R) of the averages.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Iterable, Sequence
+
+import numpy as np
+
+__all__ = ["T_CARD", "T_ALL", "FrameCounts", "Score", "match_frame", "f1_at", "score_frames", "score_both"]
+
+#: The two standard tolerance thresholds.
+T_CARD = Fraction(2, 3)
+T_ALL = Fraction(1)
+
+
+def _parse_T(T):
+    if isinstance(T, str):
+        return Fraction(T)
+    if isinstance(T, float):
+        # 0.6667 and 2/3 must mean the same; keep exact fractions when close
+        fr = Fraction(T).limit_denominator(12)
+        return fr if abs(float(fr) - T) < 1e-3 else Fraction(T)
+    return Fraction(T)
+
+
+def _clean(groups) -> list[frozenset]:
+    out = []
+    for g in groups or ():
+        s = frozenset(int(m) for m in g)
+        if len(s) != len(tuple(g)):
+            raise ValueError(f"group {tuple(g)} lists a person twice")
+        if len(s) >= 2:
+            out.append(s)
+    return out
+
+
+@dataclass(frozen=True)
+class FrameCounts:
+    """Per-frame matching result."""
+
+    tp: int
+    fp: int
+    fn: int
+
+    @property
+    def precision(self) -> float:
+        if self.tp + self.fp == 0:  # nothing detected: 1 (with or without true groups)
+            return 1.0
+        return self.tp / (self.tp + self.fp)
+
+    @property
+    def recall(self) -> float:
+        if self.tp + self.fn == 0:  # no true groups: 1 (with or without detections)
+            return 1.0
+        return self.tp / (self.tp + self.fn)
+
+
+def match_frame(true_groups, detected_groups, T=T_CARD) -> FrameCounts:
+    """TP, FP and FN of one frame at tolerance ``T`` (singletons ignored on both sides).
+
+    A true group counts as found (TP) when some detected group overlaps it by at least
+    ``T``; every detected group that matches no true group is a false positive. Since
+    groups are disjoint and T > 1/2, a match is one-to-one.
+    """
+    Tf = _parse_T(T)
+    if not (Fraction(1, 2) < Tf <= 1):
+        raise ValueError(f"T must be in (1/2, 1], got {T}")
+    gt, det = _clean(true_groups), _clean(detected_groups)
+    tp = 0
+    matched_det = set()
+    for g in gt:
+        for j, d in enumerate(det):
+            if j in matched_det:
+                continue
+            inter = len(g & d)
+            if Fraction(inter, max(len(g), len(d))) >= Tf:
+                tp += 1
+                matched_det.add(j)
+                break
+    return FrameCounts(tp=tp, fp=len(det) - tp, fn=len(gt) - tp)
+
+
+@dataclass(frozen=True)
+class Score:
+    """Precision and recall averaged over frames, and their F1."""
+
+    precision: float
+    recall: float
+    frames: int
+
+    @property
+    def f1(self) -> float:
+        p, r = self.precision, self.recall
+        return 0.0 if p + r == 0 else 2 * p * r / (p + r)
+
+    def as_dict(self, ndigits: int | None = None) -> dict:
+        d = {"precision": self.precision, "recall": self.recall, "f1": self.f1}
+        return {k: round(v, ndigits) for k, v in d.items()} if ndigits is not None else d
+
+    def __repr__(self):
+        return f"Score(P={self.precision:.3f}, R={self.recall:.3f}, F1={self.f1:.3f}, frames={self.frames})"
+
+
+def score_frames(true_groups: Sequence, detected_groups: Sequence, T=T_CARD) -> Score:
+    """Score a sequence of frames: one list of true groups and one of detected groups each."""
+    if len(true_groups) != len(detected_groups):
+        raise ValueError(f"{len(true_groups)} true frames but {len(detected_groups)} detected frames")
+    if len(true_groups) == 0:
+        raise ValueError("no frames to score")
+    counts = [match_frame(g, d, T) for g, d in zip(true_groups, detected_groups)]
+    p = float(np.mean([c.precision for c in counts]))
+    r = float(np.mean([c.recall for c in counts]))
+    return Score(precision=p, recall=r, frames=len(counts))
+
+
+def f1_at(true_groups: Sequence, detected_groups: Sequence, T=T_CARD) -> float:
+    """F1 of :func:`score_frames` at tolerance ``T``."""
+    return score_frames(true_groups, detected_groups, T).f1
+
+
+def score_both(true_groups: Sequence, detected_groups: Sequence) -> dict[str, Score]:
+    """Scores at the two standard thresholds, keyed ``"T=2/3"`` and ``"T=1"``."""
+    return {
+        "T=2/3": score_frames(true_groups, detected_groups, T_CARD),
+        "T=1": score_frames(true_groups, detected_groups, T_ALL),
+    }

@@ -1,0 +1,102 @@
+"""Prediction files: one JSON line per frame, ``{"timestamp": ..., "groups": [[id, ...], ...]}``.
+
+Timestamps are written exactly as the dataset spells them, so that a prediction file
+can be matched back to the annotated frames and re-scored at any time.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Iterable, Sequence
+
+from .datasets import Dataset
+from .metrics import Score, score_both
+
+__all__ = ["PredictionError", "write_predictions", "read_predictions", "groups_for_frames",
+           "score_prediction_file", "parse_frames"]
+
+
+class PredictionError(ValueError):
+    """A prediction file is unreadable or does not cover the frames to score."""
+
+
+def _key(ts):
+    """Timestamps compare as numbers (1.0 == 1), anything else as text."""
+    if isinstance(ts, bool):
+        return str(ts)
+    if isinstance(ts, (int, float)):
+        return float(ts)
+    return str(ts)
+
+
+def write_predictions(path, frames: Sequence, groups: Sequence[Sequence[Sequence[int]]]) -> Path:
+    """Write one line per frame, in the given (time) order; groups of two or more only."""
+    if len(frames) != len(groups):
+        raise ValueError(f"{len(frames)} frames but {len(groups)} group lists")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", encoding="utf-8") as fh:
+        for f, gs in zip(frames, groups):
+            clean = [sorted(int(m) for m in g) for g in gs if len(g) >= 2]
+            clean.sort()
+            fh.write(json.dumps({"timestamp": f.timestamp, "groups": clean}) + "\n")
+    return path
+
+
+def read_predictions(path) -> dict:
+    """Read a prediction file into ``{timestamp key: [group tuples]}``."""
+    path = Path(path)
+    if not path.is_file():
+        raise PredictionError(f"{path}: prediction file not found")
+    out = {}
+    with open(path, encoding="utf-8") as fh:
+        for n, line in enumerate(fh, 1):
+            if not line.strip():
+                continue
+            try:
+                rec = json.loads(line)
+                ts, gs = rec["timestamp"], rec["groups"]
+                groups = [tuple(int(m) for m in g) for g in gs]
+            except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
+                raise PredictionError(f"{path}: line {n}: not a prediction record ({type(e).__name__}: {e})") from None
+            k = _key(ts)
+            if k in out:
+                raise PredictionError(f"{path}: line {n}: timestamp {ts} appears twice")
+            out[k] = groups
+    return out
+
+
+def groups_for_frames(preds: dict, frames: Sequence, source="predictions") -> list:
+    """The predicted groups of each frame, in order; every frame must be present."""
+    missing = [f.timestamp for f in frames if _key(f.timestamp) not in preds]
+    if missing:
+        more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
+        raise PredictionError(f"{source}: no prediction for {len(missing)} frame(s), timestamps "
+                              f"{', '.join(map(str, missing[:3]))}{more}")
+    return [preds[_key(f.timestamp)] for f in frames]
+
+
+def parse_frames(spec: str | None) -> slice:
+    """``"A:B"`` (a Python slice over the annotated frames) to a slice; None is all."""
+    if spec is None or spec == "":
+        return slice(None)
+    parts = spec.split(":")
+    if len(parts) != 2:
+        raise ValueError(f"--frames must look like A:B, got {spec!r}")
+    try:
+        a, b = (int(p) if p.strip() else None for p in parts)
+    except ValueError:
+        raise ValueError(f"--frames must look like A:B with integers, got {spec!r}") from None
+    return slice(a, b)
+
+
+def score_prediction_file(dataset: Dataset, pred_file, frames: slice = slice(None)) -> dict:
+    """Score a prediction file on ``dataset.frames[frames]``: ``{"frames", "T=2/3", "T=1"}``."""
+    sel = dataset.frames[frames]
+    if not sel:
+        raise PredictionError(f"frames {frames.start}:{frames.stop} select no frame of {dataset.name} ({len(dataset)} frames)")
+    det = groups_for_frames(read_predictions(pred_file), sel, source=str(pred_file))
+    scores = score_both([f.groups for f in sel], det)
+    a, b, _ = frames.indices(len(dataset.frames))
+    return {"frames": [a, b], **{k: s.as_dict() for k, s in scores.items()}}

@@ -1,0 +1,199 @@
+import numpy as np
+import pytest
+import scipy.io as sio
+
+from ospace_lib.datasets import (DatasetError, Frame, find_dataset, load_dataset, seq_split,
+                                 sequential_folds, wrap_angle)
+
+
+def test_cocktail_party_as_published(cocktail):
+    assert len(cocktail) == 320
+    assert cocktail.extent == (0.0, 0.0, 5.0, 6.0) and cocktail.extent_source == "FoV"
+    assert cocktail.stride == pytest.approx(0.70) and cocktail.mdl == pytest.approx(3.0)
+    ts = [f.timestamp for f in cocktail]
+    assert ts == sorted(ts)
+    # method.md: 231 of the 320 annotated frames have exactly one conversational group
+    assert sum(len(f.conversational_groups) == 1 for f in cocktail) == 231
+    for f in cocktail:
+        assert f.n_people in (5, 6)  # six people; a few frames miss one detection
+        assert np.all(f.yaw > -np.pi) and np.all(f.yaw <= np.pi)
+        assert np.all((f.xy >= -0.5) & (f.xy <= 6.5))  # metres, not centimetres
+    # annotated members without features are kept (and reported), not dropped
+    assert cocktail.notes and all("kept" in n for n in cocktail.notes)
+
+
+def test_dsutils_cocktail_party_matches_gcff_copy(cocktail, load_named):
+    other = load_named("dsutils/CocktailParty")  # the same annotations, in metres, DS_utils text
+    assert len(other) == len(cocktail) == 320
+    for a, b in zip(cocktail, other):
+        assert sorted(map(len, a.conversational_groups)) == sorted(map(len, b.conversational_groups))
+
+
+def test_coffee_break_and_salsa(load_named):
+    s1 = load_named("CoffeeBreak/Seq1")
+    assert len(s1) == 45 and s1.extent_source == "data"
+    assert s1.stride == pytest.approx(0.5)
+    s2 = load_named("CoffeeBreak/Seq2")
+    assert len(s2) == 74 and s2.extent == pytest.approx((-1.8, 1.0, 4.8, 4.5))
+    assert max(f.n_people for f in s2) == 14
+    salsa = load_named("SALSA")
+    assert len(salsa) == 1143  # 1145 feature lines, two without annotation
+    assert salsa.stride is None
+    assert max(f.n_people for f in salsa) == 18
+    assert sum("singleton" in n for n in salsa.notes) == 3
+    body = load_dataset(find_dataset("SALSA"), angle="body")
+    assert not np.allclose(body[0].yaw, salsa[0].yaw)
+    everything = load_dataset(find_dataset("SALSA"), annotated_only=False)
+    assert len(everything) == 1145 and sum(f.annotated for f in everything) == 1143
+    ts = [f.timestamp for f in everything]
+    assert ts == sorted(ts)
+
+
+def test_wrap_angle_interval():
+    a = wrap_angle([np.pi, -np.pi, 3 * np.pi, 0.0, 2 * np.pi - 1e-9, -4.76])
+    assert np.all(a > -np.pi) and np.all(a <= np.pi)
+    assert a[0] == pytest.approx(np.pi) and a[1] == pytest.approx(np.pi)
+    assert a[5] == pytest.approx(-4.76 + 2 * np.pi)
+
+
+def test_splits():
+    s = seq_split(320)
+    assert (s["train"], s["val"], s["test"]) == (slice(0, 256), slice(256, 288), slice(288, 320))
+    folds = sequential_folds(320, 5)
+    tests = [f["test"] for f in folds]
+    assert tests == [slice(i * 64, (i + 1) * 64) for i in range(5)]
+    for f in folds:
+        covered = set(range(320)[f["test"]]) | set(range(320)[f["val"]])
+        for tr in f["train"]:
+            part = set(range(320)[tr])
+            assert not part & covered
+            covered |= part
+        assert covered == set(range(320))
+
+
+def test_find_dataset_errors(tmp_path, monkeypatch):
+    monkeypatch.setenv("OSPACE_DATA", str(tmp_path))
+    monkeypatch.setenv("OSPACE_CACHE", str(tmp_path / "cache"))
+    with pytest.raises(DatasetError, match="fetch CocktailParty"):
+        find_dataset("CocktailParty")
+    with pytest.raises(DatasetError, match="known names"):
+        find_dataset("NoSuchDataset")
+    with pytest.raises(DatasetError, match="no such dataset folder"):
+        find_dataset(tmp_path / "absent")
+
+
+# ------------------------------------------------------------------------------ bad input
+
+
+def _gcff(tmp_path, frames, gt, ts=None, gts=None, extra=None):
+    d = tmp_path / "ds"
+    d.mkdir(exist_ok=True)
+    feats = np.empty((1, len(frames)), dtype=object)
+    for k, f in enumerate(frames):
+        feats[0, k] = np.asarray(f, dtype=float)
+    groups = np.empty((1, len(gt)), dtype=object)
+    for k, gs in enumerate(gt):
+        cell = np.empty((1, len(gs)), dtype=object)
+        for j, g in enumerate(gs):
+            cell[0, j] = np.asarray([g], dtype=float)
+        groups[0, k] = cell
+    ts = np.arange(1, len(frames) + 1) if ts is None else np.asarray(ts)
+    gts = np.arange(1, len(gt) + 1) if gts is None else np.asarray(gts)
+    sio.savemat(d / "features.mat", {"features": feats, "timestamp": ts[None], **(extra or {})})
+    sio.savemat(d / "groundtruth.mat", {"GTgroups": groups, "GTtimestamp": gts[None]})
+    return d
+
+
+GOOD = [[1, 100, 100, 0.0], [2, 200, 100, np.pi], [3, 150, 300, 1.0]]
+
+
+def test_small_gcff_folder_loads(tmp_path):
+    d = _gcff(tmp_path, [GOOD, GOOD], [[[1, 2], [3]], [[1, 2, 3]]])
+    ds = load_dataset(d)
+    assert len(ds) == 2 and ds[0].groups == ((1, 2), (3,))
+    assert ds[0].xy[1].tolist() == [2.0, 1.0]
+
+
+@pytest.mark.parametrize("bad,match", [
+    ([[1, np.nan, 100, 0.0], [2, 200, 100, 0.0]], "non-finite"),
+    ([[1, 100, 100, np.inf], [2, 200, 100, 0.0]], "non-finite"),
+    ([[1, 100, 100, 0.0], [1, 200, 100, 0.0]], "duplicate person id"),
+    ([[1, 100, 100]], "N x 4"),
+])
+def test_bad_gcff_frames_name_file_and_frame(tmp_path, bad, match):
+    d = _gcff(tmp_path, [GOOD, bad], [[[1, 2]], [[1, 2]]])
+    with pytest.raises(DatasetError, match=match) as e:
+        load_dataset(d)
+    assert "features.mat" in str(e.value) and "frame 2" in str(e.value)
+
+
+def test_gt_timestamp_without_features(tmp_path):
+    d = _gcff(tmp_path, [GOOD], [[[1, 2]], [[1, 2]]], gts=[1, 7])
+    with pytest.raises(DatasetError, match=r"groundtruth.mat: annotated frame 2 \(timestamp 7\): no features"):
+        load_dataset(d)
+
+
+def test_person_in_two_groups(tmp_path):
+    d = _gcff(tmp_path, [GOOD], [[[1, 2], [2, 3]]])
+    with pytest.raises(DatasetError, match="person 2 is in two groups"):
+        load_dataset(d)
+
+
+def test_wrong_and_missing_mat_variables(tmp_path):
+    d = _gcff(tmp_path, [GOOD], [[[1, 2]]])
+    sio.savemat(d / "features.mat", {"feats": np.zeros(3)})
+    with pytest.raises(DatasetError, match=r"features.mat: variable 'features' missing"):
+        load_dataset(d)
+    d = _gcff(tmp_path, [GOOD], [[[1, 2]]])
+    (d / "groundtruth.mat").unlink()
+    with pytest.raises(DatasetError, match="groundtruth.mat: file not found"):
+        load_dataset(d)
+
+
+def test_truncated_mat(tmp_path):
+    d = _gcff(tmp_path, [GOOD, GOOD], [[[1, 2]], [[1, 2]]])
+    raw = (d / "features.mat").read_bytes()
+    (d / "features.mat").write_bytes(raw[: len(raw) // 2])
+    with pytest.raises(DatasetError, match="features.mat"):
+        load_dataset(d)
+
+
+def _ds(tmp_path, feats, groups):
+    d = tmp_path / "txt"
+    d.mkdir(exist_ok=True)
+    (d / "features.txt").write_text(feats)
+    (d / "group_names.txt").write_text(groups)
+    return d
+
+
+def test_dsutils_small_and_padding(tmp_path):
+    d = _ds(tmp_path, "1.0 ID_001 1 2 0.5 ID_0010 2 2 3.5 fake fake fake fake\n2.0 ID_001 1 2 7.0\n",
+            "1.0 < ID_001 ID_0010 >\n2.0 < ID_001 >\n")
+    ds = load_dataset(d)
+    assert ds[0].ids.tolist() == [1, 10]
+    assert ds[0].groups == ((1, 10),) and ds[1].groups == ((1,),)
+    assert ds[1].yaw[0] == pytest.approx(7.0 - 2 * np.pi)
+
+
+@pytest.mark.parametrize("feats,groups,match", [
+    ("1.0 ID_001 1 x 0.5\n", "1.0 < ID_001 >\n", r"features.txt: line 1: y 'x' is not a number"),
+    ("1.0 ID_001 1 2 0.5\n2.0 ID_001 nan 2 0.5\n", "1.0 < ID_001 >\n", r"features.txt: line 2: non-finite"),
+    ("1.0 ID_001 1 2 0.5 ID_001 2 2 0\n", "1.0 < ID_001 >\n", r"line 1: duplicate person id"),
+    ("1.0 P1 1 2 0.5\n", "1.0 < ID_001 >\n", r"features.txt: line 1"),
+    ("1.0 ID_001 1 2\n", "1.0 < ID_001 >\n", r"features.txt: line 1"),
+    ("1.0 ID_001 1 2 0.5\n", "1.0 < ID_001 \n", r"group_names.txt: line 1: group not closed"),
+    ("1.0 ID_001 1 2 0.5\n", "1.0 ID_001 >\n", r"group_names.txt: line 1: id 'ID_001' outside"),
+    ("1.0 ID_001 1 2 0.5\n", "1.0 < ID_001 >\n5.0 < ID_001 >\n", r"group_names.txt: line 2: timestamp 5.0 has no line"),
+])
+def test_bad_dsutils_lines(tmp_path, feats, groups, match):
+    d = _ds(tmp_path, feats, groups)
+    with pytest.raises(DatasetError, match=match):
+        load_dataset(d)
+
+
+def test_frame_validation():
+    with pytest.raises(ValueError):
+        Frame(timestamp=0, ids=[1, 2], xy=[[0, 0]], yaw=[0, 0])
+    f = Frame(timestamp=0, ids=[1, 2, 3], xy=np.zeros((3, 2)), yaw=[0, 0, 0], groups=((3, 1), (2,)))
+    assert f.conversational_groups == [(3, 1)]
+    assert f.group_labels().tolist() == [0, 1, 0]
