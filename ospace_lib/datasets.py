@@ -109,12 +109,16 @@ class Frame:
         return Frame(**kw)
 
     def group_labels(self) -> np.ndarray:
-        """Per-person group index (position in ``groups``), -1 for people in no group."""
+        """Per-person group index (position in ``groups``), -1 for people in no group.
+
+        Annotated members with no features in the frame are skipped.
+        """
         lab = np.full(self.n_people, -1, dtype=int)
         pos = {int(i): k for k, i in enumerate(self.ids)}
         for g, members in enumerate(self.groups or ()):
             for m in members:
-                lab[pos[int(m)]] = g
+                if int(m) in pos:
+                    lab[pos[int(m)]] = g
         return lab
 
     def __repr__(self):

@@ -197,3 +197,6 @@ def test_frame_validation():
     f = Frame(timestamp=0, ids=[1, 2, 3], xy=np.zeros((3, 2)), yaw=[0, 0, 0], groups=((3, 1), (2,)))
     assert f.conversational_groups == [(3, 1)]
     assert f.group_labels().tolist() == [0, 1, 0]
+    # an annotated member without features (as in Cocktail Party) is skipped
+    g = Frame(timestamp=0, ids=[1, 2], xy=np.zeros((2, 2)), yaw=[0, 0], groups=((1, 2, 9),))
+    assert g.group_labels().tolist() == [0, 0]
