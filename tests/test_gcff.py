@@ -1,0 +1,267 @@
+"""GCFF baseline: published scores on real data, hand-made scenes, input checks."""
+
+import functools
+
+import numpy as np
+import pytest
+
+from ospace_lib.baselines.gcff import GCFF, MAX_EXACT_LABELS, _costs, _solve_exact, _solve_expansion, labels_to_groups
+from ospace_lib.datasets import DatasetError, Frame, find_dataset, load_dataset
+from ospace_lib.metrics import score_both
+
+# Setti et al. 2015, original code, settings_gc.mat, all annotated frames:
+# (T=2/3 P, R, F1), (T=1 P, R, F1)
+PUBLISHED = {
+    "CocktailParty": ((0.840, 0.856, 0.848), (0.634, 0.646, 0.640)),
+    "CoffeeBreak/Seq1": ((0.749, 0.793, 0.770), (0.441, 0.461, 0.451)),
+    "CoffeeBreak/Seq2": ((0.913, 0.979, 0.944), (0.711, 0.753, 0.731)),
+}
+# Cocktail Party: last 32 annotated frames, and 5 sequential folds of 64 frames (F1 T=2/3, T=1)
+TEST_PART = (0.968, 0.781)
+FOLDS = [(0.759, 0.496), (0.910, 0.687), (0.807, 0.565), (0.827, 0.674), (0.938, 0.777)]
+TOL = 0.01
+
+
+@functools.lru_cache(maxsize=None)
+def _dataset(name):
+    try:
+        find_dataset(name)
+    except DatasetError as e:
+        pytest.skip(f"dataset not available: {e}")
+    return load_dataset(name)
+
+
+@functools.lru_cache(maxsize=None)
+def _predictions(name):
+    d = _dataset(name)
+    return GCFF.for_dataset(d).predict(d)
+
+
+def _scores(name, sl=slice(None)):
+    d = _dataset(name)
+    det = _predictions(name)[sl]
+    sc = score_both([f.groups for f in d.frames[sl]], det)
+    return sc["T=2/3"], sc["T=1"]
+
+
+# --------------------------------------------------------------------------------------
+# published numbers
+
+
+@pytest.mark.parametrize("name", list(PUBLISHED))
+def test_published_scores(name):
+    got = _scores(name)
+    for score, want in zip(got, PUBLISHED[name]):
+        assert (score.precision, score.recall, score.f1) == pytest.approx(want, abs=TOL), (name, got)
+
+
+def test_cocktail_party_test_part():
+    card, full = _scores("CocktailParty", slice(288, 320))
+    assert (card.f1, full.f1) == pytest.approx(TEST_PART, abs=TOL)
+
+
+@pytest.mark.parametrize("k", range(5))
+def test_cocktail_party_folds(k):
+    card, full = _scores("CocktailParty", slice(64 * k, 64 * (k + 1)))
+    assert (card.f1, full.f1) == pytest.approx(FOLDS[k], abs=TOL)
+
+
+def test_for_dataset_uses_published_parameters():
+    d = _dataset("CocktailParty")
+    m = GCFF.for_dataset(d)
+    assert (m.stride, m.mdl, m.max_iter) == (pytest.approx(0.7), pytest.approx(3.0), 10)
+
+
+def test_for_dataset_without_parameters_names_it():
+    class NoParams:
+        name = "SALSA"
+        stride = None
+        mdl = None
+
+    with pytest.raises(ValueError, match="SALSA"):
+        GCFF.for_dataset(NoParams())
+
+
+def test_predictions_are_valid_groups():
+    d = _dataset("CoffeeBreak/Seq2")
+    for f, groups in zip(d.frames, _predictions("CoffeeBreak/Seq2")):
+        members = [m for g in groups for m in g]
+        assert len(members) == len(set(members))  # disjoint
+        assert set(members) <= set(f.ids.tolist())
+        assert all(len(g) >= 2 and list(g) == sorted(g) for g in groups)
+        assert groups == sorted(groups)
+
+
+# --------------------------------------------------------------------------------------
+# hand-made scenes (Cocktail Party parameters: stride 0.7 m, mdl 3 m²)
+
+MODEL = GCFF(stride=0.7, mdl=3.0)
+
+
+def test_two_facing_pairs_far_apart():
+    xy = [[0.0, 0.0], [1.4, 0.0], [10.0, 5.0], [10.0, 6.4]]
+    yaw = [0.0, np.pi, np.pi / 2, -np.pi / 2]
+    labels = MODEL.predict_frame(xy, yaw)
+    assert labels.tolist() == [0, 0, 1, 1]
+    frame = Frame(timestamp=0, ids=[11, 12, 21, 22], xy=xy, yaw=yaw)
+    assert MODEL.predict_groups(frame) == [(11, 12), (21, 22)]
+
+
+def test_person_facing_away_is_alone():
+    xy = [[0.0, 0.0], [1.4, 0.0], [0.7, -1.2]]
+    yaw = [0.0, np.pi, -np.pi / 2]  # the third stands by the pair but looks away
+    labels = MODEL.predict_frame(xy, yaw)
+    assert labels[0] == labels[1] != labels[2]
+    # facing the pair instead, the same person joins
+    labels = MODEL.predict_frame(xy, [0.0, np.pi, np.pi / 2])
+    assert len(set(labels.tolist())) == 1
+
+
+def test_person_hidden_behind_another_is_excluded():
+    pair_xy, pair_yaw = [[-0.7, 0.0], [0.7, 0.0]], [0.0, np.pi]  # o-space centre at the origin
+    # C faces the centre from 2 m, its proposal 1.3 m away (1.69 m² < mdl): it would join,
+    # but it stands right behind A, so the visibility penalty keeps it out
+    behind = MODEL.predict_frame(pair_xy + [[-2.0, 0.0]], pair_yaw + [0.0])
+    assert behind[0] == behind[1] != behind[2]
+    # the same person at the same distance, with a clear view of the centre, joins
+    side = MODEL.predict_frame(pair_xy + [[0.0, -2.0]], pair_yaw + [np.pi / 2])
+    assert len(set(side.tolist())) == 1
+    # the penalty itself: 100 ** (cos * |d_C| / |d_A|) cm², here cos = 1, ratio 200/70
+    pos = np.array(pair_xy + [[-2.0, 0.0]]) * 100
+    prop = pos + 70 * np.array([[1, 0], [-1, 0], [1, 0]])
+    cost = _costs(prop, pos, np.zeros((1, 2)), 30000.0)
+    assert cost[:, 0] == pytest.approx([0.0, 0.0, 130.0**2 + 100 ** (200 / 70)])
+
+
+def test_results_do_not_depend_on_the_origin():
+    rng = np.random.default_rng(1)
+    xy, yaw = rng.uniform(0, 5, (8, 2)), rng.uniform(-np.pi, np.pi, 8)
+    a = MODEL.predict_frame(xy, yaw)
+    b = MODEL.predict_frame(xy + [100.0, -40.0], yaw)
+    assert a.tolist() == b.tolist()
+
+
+def test_empty_and_single_person():
+    assert MODEL.predict_frame(np.zeros((0, 2)), np.zeros(0)).shape == (0,)
+    assert MODEL.predict_frame([], []).shape == (0,)
+    assert MODEL.predict_groups(Frame(timestamp=0, ids=[], xy=np.zeros((0, 2)), yaw=[])) == []
+    assert MODEL.predict_frame([[1.0, 2.0]], [0.3]).tolist() == [0]
+    assert MODEL.predict_groups(Frame(timestamp=0, ids=[5], xy=[[1.0, 2.0]], yaw=[0.3])) == []
+
+
+def test_labels_are_numbered_by_first_appearance():
+    xy = [[10.0, 5.0], [0.0, 0.0], [10.0, 6.4], [1.4, 0.0], [30.0, 30.0]]
+    yaw = [np.pi / 2, 0.0, -np.pi / 2, np.pi, 0.0]
+    assert MODEL.predict_frame(xy, yaw).tolist() == [0, 1, 0, 1, 2]
+
+
+def test_labels_to_groups():
+    assert labels_to_groups([7, 3, 5, 9], [1, 0, 1, 2]) == [(5, 7)]
+    assert labels_to_groups([7, 3, 5, 9], [1, 0, 1, 2], min_size=1) == [(3,), (5, 7), (9,)]
+    assert labels_to_groups([], []) == []
+    with pytest.raises(ValueError):
+        labels_to_groups([1, 2], [0])
+    with pytest.raises(ValueError):
+        labels_to_groups([1, 1], [0, 0])
+    with pytest.raises(ValueError):
+        labels_to_groups([1, 2], [0, 0], min_size=0)
+
+
+# --------------------------------------------------------------------------------------
+# solvers
+
+
+def _energy(cost, lab, h):
+    return cost[np.arange(len(lab)), lab].sum() + h * len(np.unique(lab))
+
+
+def test_exact_solver_is_never_worse_than_expansion():
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        P = int(rng.integers(2, 10))
+        cost = rng.uniform(0, 4, (P, P)) ** 3
+        h = float(rng.uniform(1, 20))
+        ex = _solve_exact(cost, h)
+        al = _solve_expansion(cost, h, np.arange(P))
+        assert _energy(cost, ex, h) <= _energy(cost, al, h) + 1e-9
+        # brute force on the smallest problems
+        if P <= 5:
+            import itertools
+
+            best = min(_energy(cost, np.array(l), h) for l in itertools.product(range(P), repeat=P))
+            assert _energy(cost, ex, h) == pytest.approx(best)
+
+
+def test_expansion_result_is_a_local_minimum():
+    rng = np.random.default_rng(2)
+    cost = rng.uniform(0, 3, (12, 12)) ** 3
+    h = 8.0
+    lab = _solve_expansion(cost, h, np.arange(12))
+    e = _energy(cost, lab, h)
+    for i in range(12):  # no single person can move to a better label
+        for l in range(12):
+            moved = lab.copy()
+            moved[i] = l
+            assert _energy(cost, moved, h) >= e - 1e-9
+
+
+def test_exact_solver_option_and_its_limit():
+    m = GCFF(0.7, 3.0, solver="exact")
+    xy = [[0.0, 0.0], [1.4, 0.0], [10.0, 5.0], [10.0, 6.4]]
+    assert m.predict_frame(xy, [0.0, np.pi, np.pi / 2, -np.pi / 2]).tolist() == [0, 0, 1, 1]
+    n = MAX_EXACT_LABELS + 1
+    with pytest.raises(ValueError, match="exact"):
+        m.predict_frame(np.zeros((n, 2)) + np.arange(n)[:, None], np.zeros(n))
+
+
+def test_many_people_with_expansion():
+    rng = np.random.default_rng(3)
+    xy, yaw = rng.uniform(0, 8, (25, 2)), rng.uniform(-np.pi, np.pi, 25)
+    labels = MODEL.predict_frame(xy, yaw)
+    assert labels.shape == (25,) and set(labels.tolist()) == set(range(labels.max() + 1))
+
+
+# --------------------------------------------------------------------------------------
+# input checks
+
+
+@pytest.mark.parametrize(
+    "xy, yaw",
+    [
+        ([[0.0, 0.0, 0.0]], [0.0]),  # xy not (P, 2)
+        ([0.0, 0.0], [0.0]),  # 1-D xy
+        ([[0.0, 0.0], [1.0, 1.0]], [0.0]),  # yaw too short
+        ([[0.0, 0.0]], [[0.0]]),  # yaw not 1-D
+        ([[np.nan, 0.0]], [0.0]),
+        ([[0.0, np.inf]], [0.0]),
+        ([[0.0, 0.0]], [np.nan]),
+        ([["a", "b"]], [0.0]),
+    ],
+)
+def test_invalid_frames(xy, yaw):
+    with pytest.raises(ValueError):
+        MODEL.predict_frame(xy, yaw)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(stride=-0.1, mdl=3.0),
+        dict(stride=np.nan, mdl=3.0),
+        dict(stride=0.7, mdl=0.0),
+        dict(stride=0.7, mdl=-1.0),
+        dict(stride=0.7, mdl=np.inf),
+        dict(stride="0.7", mdl=3.0),
+        dict(stride=0.7, mdl=3.0, max_iter=0),
+        dict(stride=0.7, mdl=3.0, max_iter=2.5),
+        dict(stride=0.7, mdl=3.0, solver="greedy"),
+    ],
+)
+def test_invalid_parameters(kwargs):
+    with pytest.raises(ValueError):
+        GCFF(**kwargs)
+
+
+def test_predict_groups_needs_a_frame():
+    with pytest.raises(ValueError):
+        MODEL.predict_groups(np.zeros((2, 2)))
