@@ -26,6 +26,8 @@ $(STAMP): environment.txt pyproject.toml
 	grep '^#no-deps ' environment.txt | sed 's/^#no-deps //' | xargs -r $(PY) -m pip install --no-deps
 	$(PY) -m pip install --no-deps --no-build-isolation -e .
 	$(PY) -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (ospace)" >/dev/null
+	# build matplotlib's font cache now: its one-time message on stderr would fail strict nbval
+	$(PY) -c "import matplotlib.pyplot" 2>/dev/null
 	touch $(STAMP)
 
 reproduce: $(STAMP)

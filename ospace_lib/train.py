@@ -1,0 +1,200 @@
+"""Training the o-space network: flips, optional per-example weights, early stopping, tuning.
+
+:func:`fit` takes training and validation frames of one room and returns a
+:class:`~ospace_lib.detector.GroupDetector` that holds everything prediction needs
+(weights, normalisation, PCA, stride, tuned decoding parameters, grid).
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Sequence
+
+import numpy as np
+import torch
+
+from .augment import FLIPS, flip_array, flip_frame
+from .decode import tune
+from .detector import GroupDetector
+from .features import MAX_PEOPLE, Normalizer, encode_scenes
+from .model import OSpaceNet, RoomEncoder
+from .ospace import Grid, fit_stride, frame_heatmap
+
+__all__ = ["TrainConfig", "example_weights", "flipped_examples", "fit", "train_cli", "set_seed"]
+
+
+@dataclass
+class TrainConfig:
+    """Hyper-parameters of :func:`fit` (defaults: the command line's).
+
+    ``D`` is the stride used to build the ground-truth o-spaces (metres; default the
+    dataset's published GCFF stride, else 0.7). ``sigma`` is the heatmap's Gaussian width.
+    """
+
+    epochs: int = 150
+    batch_size: int = 32
+    lr: float = 1e-3
+    weight_decay: float = 0.0
+    patience: int = 20
+    seed: int = 0
+    weighted: bool = False
+    sigma: float = 0.5
+    cell: float = 0.5
+    D: float = 0.7
+    widths: tuple = (64, 128, 256, 1024)
+    hidden: int = 1024
+    dropout: float = 0.0
+    max_people: int = MAX_PEOPLE
+    flips: bool = True
+    use_room: bool = True
+    tune_T: str = "2/3"
+
+
+def set_seed(seed: int) -> None:
+    """Seed NumPy and torch, and make torch deterministic."""
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+    torch.use_deterministic_algorithms(True)
+
+
+def example_weights(frames: Sequence) -> np.ndarray:
+    """Weights so that single-group and multi-group frames contribute equally (mean 1).
+
+    Frames with more than one conversational group weigh ``N / (2 * n_multi)``, the others
+    ``N / (2 * n_single)``. With only one kind present, every weight is 1.
+    """
+    multi = np.array([len(f.conversational_groups) > 1 for f in frames])
+    n, m = len(multi), int(multi.sum())
+    if m == 0 or m == n:
+        return np.ones(n, dtype=np.float32)
+    return np.where(multi, n / (2 * m), n / (2 * (n - m))).astype(np.float32)
+
+
+def flipped_examples(frames, extent, grid, D, sigma, flips):
+    """Flipped copies of the frames (flip index per copy) and their target heatmaps."""
+    out, idx, targets = [], [], []
+    for k, flip in enumerate(flips):
+        for f in frames:
+            g = flip_frame(f, extent, flip) if any(flip) else f
+            out.append(g)
+            idx.append(k)
+            targets.append(frame_heatmap(g, grid, D, sigma).reshape(-1))
+    return out, np.asarray(idx), np.asarray(targets, dtype=np.float32)
+
+
+def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, config: TrainConfig | None = None,
+        progress: bool = True, source: str = "") -> GroupDetector:
+    """Train on ``train_frames`` (flipped four ways), stop early on ``val_frames``, tune decoding.
+
+    Parameters
+    ----------
+    train_frames, val_frames : sequences of annotated Frame
+        Validation frames are used unflipped, as they will be scored.
+    extent : tuple
+        The room's floor rectangle (metres); the heatmap grid covers it.
+    room_image : ndarray (H, W, 3) uint8, optional
+        The overhead map of the room (row 0 at the smallest y). None, or
+        ``config.use_room=False``: no room features.
+    """
+    from tqdm.auto import tqdm
+
+    cfg = config or TrainConfig()
+    set_seed(cfg.seed)
+    t0 = time.time()
+    grid = Grid(tuple(extent), cfg.cell)
+    flips = FLIPS if cfg.flips else FLIPS[:1]
+    normalizer = Normalizer().fit([flip_frame(f, extent, fl) for fl in flips for f in train_frames])
+
+    use_room = cfg.use_room and room_image is not None
+    room_enc, room_vecs = None, np.zeros((len(flips), 0), np.float32)
+    if use_room:
+        imgs = [flip_array(room_image, fl) for fl in flips]
+        room_enc = RoomEncoder().fit(imgs)
+        room_vecs = room_enc.transform(imgs)
+
+    tr_frames, tr_flip, tr_y = flipped_examples(train_frames, extent, grid, cfg.D, cfg.sigma, flips)
+    va_frames, va_flip, va_y = flipped_examples(val_frames, extent, grid, cfg.D, cfg.sigma, FLIPS[:1])
+    tr_x, tr_m = encode_scenes(tr_frames, normalizer, cfg.max_people, source)
+    va_x, va_m = encode_scenes(va_frames, normalizer, cfg.max_people, source)
+    w = example_weights(tr_frames) if cfg.weighted else np.ones(len(tr_frames), np.float32)
+
+    # Only as many slots as the most crowded frame: the masked max makes the rest inert.
+    p_max = max(1, int(max(tr_m.sum(1).max(), va_m.sum(1).max() if len(va_m) else 0)))
+    T = lambda a: torch.from_numpy(np.ascontiguousarray(a))
+    tr = [T(tr_x[:, :p_max]), T(tr_m[:, :p_max]), T(room_vecs[tr_flip]), T(tr_y), T(w)]
+    va = [T(va_x[:, :p_max]), T(va_m[:, :p_max]), T(room_vecs[va_flip]), T(va_y)]
+
+    net = OSpaceNet(grid.n_cells, room_vecs.shape[1], cfg.widths, cfg.hidden, cfg.dropout)
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    best, best_loss, since, history = None, float("inf"), 0, {"train_loss": [], "val_loss": []}
+    bar = tqdm(range(cfg.epochs), desc="train", unit="epoch", disable=not progress, leave=False)
+    for epoch in bar:
+        net.train()
+        perm = torch.randperm(len(tr[0]), generator=gen)
+        total = 0.0
+        for s in range(0, len(perm), cfg.batch_size):
+            b = perm[s:s + cfg.batch_size]
+            x, m, r, y, wb = (t[b] for t in tr)
+            out = net(x, m, r)
+            loss = (((out - y) ** 2).mean(dim=1) * wb).sum() / wb.sum()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += loss.item() * len(b)
+        net.eval()
+        with torch.no_grad():
+            vl = float(((net(*va[:3]) - va[3]) ** 2).mean()) if len(va[0]) else float("nan")
+        history["train_loss"].append(total / len(perm))
+        history["val_loss"].append(vl)
+        bar.set_postfix(train=f"{total / len(perm):.4f}", val=f"{vl:.4f}")
+        if vl < best_loss - 1e-6:
+            best, best_loss, since = copy.deepcopy(net.state_dict()), vl, 0
+        else:
+            since += 1
+            if since >= cfg.patience:
+                break
+    if best is not None:
+        net.load_state_dict(best)
+    net.eval()
+
+    stride = fit_stride(train_frames, cfg.D)
+    det = GroupDetector(net=net, grid=grid, normalizer=normalizer, room_encoder=room_enc,
+                        room_vectors={fl: v for fl, v in zip(flips, room_vecs)}, D=cfg.D, stride=stride,
+                        config=asdict(cfg), history=history, max_people=cfg.max_people)
+    # Decoding tuned on validation for each threshold T; predictions use ``tune_T``'s.
+    val_hm = list(det.predict_heatmaps(val_frames))
+    tuned_f1 = {}
+    for T in ("2/3", "1"):
+        det.decoders[T], info = tune(val_hm, list(val_frames), grid, stride, T=T)
+        tuned_f1[T] = info["best_f1"]
+    det.decoder = det.decoders[cfg.tune_T]
+    det.history.update({"best_epoch": int(np.argmin(history["val_loss"])), "val_f1_tuned": tuned_f1,
+                        "seconds": time.time() - t0})
+    return det
+
+
+def train_cli(args) -> None:
+    """``python -m ospace_lib train ...``: see :mod:`ospace_lib.cli`."""
+    from .datasets import load_dataset, seq_split
+    from .experiments import dataset_room_image, split_parts
+
+    if len(args.data) != 1:
+        raise ValueError("training on several rooms at once is not supported yet: give one --data")
+    ds = load_dataset(args.data[0])
+    parts = split_parts(len(ds), args.split)
+    cfg = TrainConfig(seed=args.seed, weighted=args.weighted, tune_T=args.tune_T,
+                      D=ds.stride if ds.stride else 0.7)
+    if args.epochs:
+        cfg.epochs = args.epochs
+    train = [f for sl in parts["train"] for f in ds.frames[sl]]
+    val = ds.frames[parts["val"]]
+    det = fit(train, val, ds.extent, dataset_room_image(ds, train), cfg, source=ds.name)
+    det.save(args.out)
+    h = det.history
+    print(f"trained {len(train)} frames x {len(FLIPS) if cfg.flips else 1} flips in {h['seconds']:.0f} s "
+          f"(best epoch {h['best_epoch']}); validation F1 after tuning for each T: "
+          f"{h['val_f1_tuned']['2/3']:.3f} (T=2/3), {h['val_f1_tuned']['1']:.3f} (T=1); predictions use T={cfg.tune_T}'s; "
+          f"wrote {args.out}")

@@ -1,0 +1,114 @@
+import numpy as np
+import pytest
+import torch
+
+from ospace_lib.augment import FLIPS, flip_array, flip_frame
+from ospace_lib.datasets import seq_split
+from ospace_lib.detector import GroupDetector
+from ospace_lib.experiments import dataset_room_image
+from ospace_lib.features import Normalizer, encode_scenes
+from ospace_lib.model import OSpaceNet, PeopleEncoder, RoomEncoder, mobilenet_weights_path
+from ospace_lib.ospace import Grid, frame_heatmap
+from ospace_lib.train import TrainConfig, example_weights, fit, flipped_examples
+
+
+@pytest.fixture(scope="module")
+def trained(cocktail, tmp_path_factory):
+    sp = seq_split(len(cocktail))
+    train, val = cocktail.frames[sp["train"]], cocktail.frames[sp["val"]]
+    img = dataset_room_image(cocktail, train)
+    cfg = TrainConfig(epochs=3, patience=3, seed=0)
+    det = fit(train[::4], val, cocktail.extent, img, cfg, progress=False)
+    return det, img
+
+
+def test_people_encoder_is_order_and_padding_invariant(rng):
+    torch.manual_seed(0)
+    enc = PeopleEncoder(widths=(16, 32)).eval()
+    x = torch.from_numpy(rng.normal(size=(1, 6, 18)).astype(np.float32))
+    m = torch.ones(1, 6, dtype=torch.bool)
+    out = enc(x, m)
+    perm = torch.from_numpy(rng.permutation(6))
+    assert torch.equal(enc(x[:, perm], m), out)
+    # more padded slots, even padded with garbage, change nothing: the max is masked
+    pad = torch.cat([x, torch.full((1, 19, 18), 5.0)], dim=1)
+    pm = torch.cat([m, torch.zeros(1, 19, dtype=torch.bool)], dim=1)
+    assert torch.equal(enc(pad, pm), out)
+    # and zero padding would NOT be inert without the mask (biases make padded slots non-zero)
+    assert not torch.equal(enc(pad, torch.ones_like(pm)), out)
+
+
+def test_network_heatmap_ignores_order_and_padding(trained, cocktail, rng):
+    det, _ = trained
+    f = cocktail[300]
+    perm = rng.permutation(f.n_people)
+    shuffled = f.replace(ids=f.ids[perm], xy=f.xy[perm], yaw=f.yaw[perm])
+    a = det.predict_heatmaps([f])
+    assert np.array_equal(a, det.predict_heatmaps([shuffled]))
+    x, m = encode_scenes([f], det.normalizer, 25)
+    r = torch.from_numpy(det.room_vectors[(False, False)])[None]
+    with torch.no_grad():
+        few = det.net(torch.from_numpy(x[:, :6]), torch.from_numpy(m[:, :6]), r)
+        many = det.net(torch.from_numpy(x), torch.from_numpy(m), r)
+    assert torch.equal(few, many)
+
+
+def test_room_encoder_uses_packaged_weights_and_pca_limits(cocktail):
+    assert mobilenet_weights_path().name == "mobilenet_v2-b0353104.pth"
+    img = dataset_room_image(cocktail, cocktail.frames[:256])
+    imgs = [flip_array(img, fl) for fl in FLIPS]
+    enc = RoomEncoder().fit(imgs)
+    assert enc.dim == 3  # four images span three directions around their mean
+    v = enc.transform(imgs)
+    assert v.shape == (4, 3)
+    # the four flips get four different room vectors
+    assert min(np.linalg.norm(v[i] - v[j]) for i in range(4) for j in range(i)) > 0.1
+
+
+def test_flipped_scene_is_paired_with_the_flipped_room(trained, cocktail):
+    det, img = trained
+    train = cocktail.frames[:8]
+    frames, flip_idx, targets = flipped_examples(train, cocktail.extent, det.grid, 0.7, 0.5, FLIPS)
+    for g, k, y, f in zip(frames, flip_idx, targets, train * 4):
+        assert np.allclose(g.xy, flip_frame(f, cocktail.extent, FLIPS[k]).xy)
+        assert np.allclose(y.reshape(det.grid.shape), frame_heatmap(g, det.grid, 0.7, 0.5))
+    # the room vector stored for each flip is the encoder's vector of the flipped image
+    for fl in FLIPS:
+        expect = det.room_encoder.transform([flip_array(img, fl)])[0]
+        assert np.allclose(det.room_vectors[fl], expect, atol=1e-5)
+
+
+def test_example_weights_balance_single_and_multi_group_frames(cocktail):
+    train = cocktail.frames[:256]
+    w = example_weights(train)
+    multi = np.array([len(f.conversational_groups) > 1 for f in train])
+    assert w.mean() == pytest.approx(1.0)
+    assert w[multi].sum() == pytest.approx(w[~multi].sum())
+    assert w[multi][0] > w[~multi][0]
+
+
+def test_checkpoint_round_trip(trained, cocktail, tmp_path):
+    det, _ = trained
+    path = det.save(tmp_path / "model.pt")
+    again = GroupDetector.load(path)
+    a = det.predict_frames(cocktail.frames)
+    b = again.predict_frames(cocktail.frames)
+    assert a == b
+    assert again.decoder.params() == det.decoder.params()
+    assert set(again.decoders) == {"2/3", "1"}
+    one = again.predict(cocktail[5].xy, cocktail[5].yaw)
+    assert len(one["centres"]) == len(one["groups"]) and one["heatmap"].shape == (12, 10)
+
+
+def test_bad_checkpoint_and_inputs(tmp_path, trained):
+    bad = tmp_path / "x.pt"
+    bad.write_bytes(b"garbage")
+    with pytest.raises(ValueError, match="not an ospace checkpoint"):
+        GroupDetector.load(bad)
+    with pytest.raises(FileNotFoundError):
+        GroupDetector.load(tmp_path / "none.pt")
+    det, _ = trained
+    with pytest.raises(ValueError, match="finite"):
+        det.predict([[np.nan, 0.0]], [0.0])
+    with pytest.raises(ValueError, match="orientations"):
+        det.predict([[1.0, 0.0]], [0.0, 1.0])
