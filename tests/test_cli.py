@@ -1,0 +1,62 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from ospace_lib.cli import main
+
+
+def run(*args):
+    p = subprocess.run([sys.executable, "-m", "ospace_lib", *args], capture_output=True, text=True)
+    return p.returncode, p.stdout, p.stderr
+
+
+@pytest.mark.parametrize("name,f23,f1", [
+    ("CocktailParty", 0.848, 0.640),
+    ("CoffeeBreak/Seq1", 0.770, 0.451),
+    ("CoffeeBreak/Seq2", 0.944, 0.731),
+])
+def test_predict_gcff_then_score_reproduces_published(name, f23, f1, tmp_path, load_named, capsys):
+    ds = load_named(name)
+    out = tmp_path / "pred.jsonl"
+    assert main(["predict", "--method", "gcff", "--data", name, "--out", str(out)]) == 0
+    lines = [json.loads(l) for l in out.read_text().splitlines()]
+    assert [l["timestamp"] for l in lines] == [f.timestamp for f in ds.frames]
+    assert all(len(g) >= 2 for l in lines for g in l["groups"])
+    capsys.readouterr()
+    assert main(["score", "--data", name, "--pred", str(out), "--compact"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["frames"] == [0, len(ds)]
+    assert abs(res["T=2/3"]["f1"] - f23) <= 0.01 and abs(res["T=1"]["f1"] - f1) <= 0.01
+
+
+def test_score_a_slice_and_explicit_parameters(tmp_path, cocktail, capsys):
+    out = tmp_path / "p.jsonl"
+    assert main(["predict", "--method", "gcff", "--data", "CocktailParty", "--out", str(out),
+                 "--stride", "0.7", "--mdl", "3.0"]) == 0
+    capsys.readouterr()
+    assert main(["score", "--data", "CocktailParty", "--pred", str(out), "--frames", "288:320", "--compact"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["frames"] == [288, 320]
+    assert res["T=2/3"]["f1"] == pytest.approx(0.968, abs=0.001) and res["T=1"]["f1"] == pytest.approx(0.781, abs=0.001)
+
+
+def test_errors_are_one_line_and_nonzero(tmp_path, cocktail):
+    code, out, err = run("score", "--data", "NoSuchData", "--pred", "x.jsonl")
+    assert code == 2 and err.count("\n") == 1 and "NoSuchData" in err and "Traceback" not in err
+    code, out, err = run("predict", "--method", "gcff", "--data", str(tmp_path), "--out", str(tmp_path / "o"))
+    assert code == 2 and "neither GCFF files" in err and err.count("\n") == 1
+    # a prediction file that lacks frames
+    partial = tmp_path / "partial.jsonl"
+    partial.write_text(json.dumps({"timestamp": cocktail[0].timestamp, "groups": []}) + "\n")
+    code, out, err = run("score", "--data", "CocktailParty", "--pred", str(partial))
+    assert code == 2 and "no prediction for 319 frame(s)" in err and err.count("\n") == 1
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text("{not json\n")
+    code, out, err = run("score", "--data", "CocktailParty", "--pred", str(bad))
+    assert code == 2 and "line 1" in err
+    code, out, err = run("score", "--data", "CocktailParty", "--pred", str(partial), "--frames", "1-2")
+    assert code == 2 and "A:B" in err
+    code, out, err = run("predict", "--method", "gcff", "--data", "SALSA", "--out", str(tmp_path / "s"))
+    assert code == 2 and "no published GCFF parameters" in err

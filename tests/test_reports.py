@@ -1,0 +1,45 @@
+"""The committed report: every number in results.json re-scores from its prediction file."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from ospace_lib.datasets import load_dataset
+from ospace_lib.predictions import score_prediction_file
+from ospace_lib.reproduce import render_markdown
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "reports" / "results.json"
+
+
+@pytest.fixture(scope="module")
+def results(cocktail):
+    if not RESULTS.is_file():
+        pytest.skip("no committed reports/results.json")
+    return json.loads(RESULTS.read_text())
+
+
+def test_every_entry_rescores_exactly(results):
+    assert results["experiments"]
+    cache = {}
+    for e in results["experiments"]:
+        ds = cache.setdefault(e["dataset"], load_dataset(e["dataset"]))
+        res = score_prediction_file(ds, ROOT / e["pred_file"], slice(*e["frames"]))
+        for T in ("T=2/3", "T=1"):
+            for k in ("precision", "recall", "f1"):
+                assert res[T][k] == pytest.approx(e[T][k], abs=1e-12), (e["name"], e["split"], e["part"], T, k)
+
+
+def test_markdown_is_made_from_the_json(results):
+    md = (ROOT / "reports" / "results.md").read_text()
+    assert md == render_markdown(results)
+
+
+def test_schema(results):
+    for e in results["experiments"]:
+        assert set(e) >= {"name", "method", "dataset", "split", "part", "frames", "pred_file", "T=2/3", "T=1"}
+        assert e["method"] in ("gcff", "model") and e["part"] in ("all", "train", "val", "test")
+        assert not Path(e["pred_file"]).is_absolute()
+    names = {e["name"] for e in results["experiments"]}
+    assert "gcff" in names
