@@ -83,17 +83,19 @@ def merge_candidates(centres, scores, min_dist: float) -> tuple[np.ndarray, np.n
     return centres[kept].reshape(-1, 2), scores[kept]
 
 
-def assign(xy, yaw, centres, stride: float, max_dist: float) -> np.ndarray:
+def assign(xy, yaw, centres, stride: float, max_dist: float, proposals=None) -> np.ndarray:
     """Per-person candidate index (nearest to the person's proposal), -1 beyond ``max_dist``.
 
-    Candidates that end up with a single person do not make a group: that person gets -1.
+    The proposal is ``xy + stride * (cos yaw, sin yaw)`` unless ``proposals`` (P, 2) are
+    given (a model that predicts each person's o-space). Candidates that end up with a
+    single person do not make a group: that person gets -1.
     """
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     centres = np.asarray(centres, dtype=float).reshape(-1, 2)
     n = len(xy)
     if n == 0 or len(centres) == 0:
         return np.full(n, -1, dtype=int)
-    prop = transactional_points(xy, yaw, stride)
+    prop = transactional_points(xy, yaw, stride) if proposals is None else np.asarray(proposals, float).reshape(-1, 2)
     d = np.linalg.norm(prop[:, None, :] - centres[None], axis=-1)
     lab = d.argmin(axis=1)
     lab[d[np.arange(n), lab] > max_dist] = -1
@@ -138,17 +140,20 @@ class Decoder:
         c, s = find_peaks(hm, self.grid, self.threshold, self.refine)
         return merge_candidates(c, s, self.min_dist)
 
-    def decode(self, hm, xy, yaw) -> tuple[np.ndarray, np.ndarray]:
-        """Per-person labels (-1 alone) and the o-space centres of the groups found."""
+    def decode(self, hm, xy, yaw, proposals=None) -> tuple[np.ndarray, np.ndarray]:
+        """Per-person labels (-1 alone) and the o-space centres of the groups found.
+
+        ``proposals``: each person's proposed o-space (P, 2), default at ``stride``.
+        """
         centres, _ = self.candidates(hm)
-        lab = assign(xy, yaw, centres, self.stride, self.max_dist)
+        lab = assign(xy, yaw, centres, self.stride, self.max_dist, proposals)
         used = np.unique(lab[lab >= 0])
         remap = {int(v): k for k, v in enumerate(used)}
         out = np.array([remap.get(int(v), -1) for v in lab], dtype=int)
         return out, centres[used].reshape(-1, 2)
 
-    def groups(self, hm, frame) -> list[tuple[int, ...]]:
-        lab, _ = self.decode(hm, frame.xy, frame.yaw)
+    def groups(self, hm, frame, proposals=None) -> list[tuple[int, ...]]:
+        lab, _ = self.decode(hm, frame.xy, frame.yaw, proposals)
         return labels_to_groups(frame.ids, lab)
 
     def params(self) -> dict:
@@ -163,8 +168,12 @@ def _f1(pairs):
 
 
 def tune(heatmaps: Sequence, frames: Sequence, grid: Grid, stride: float, T=T_CARD,
-         values: dict | None = None, smooth: bool = True, refine: bool = True) -> tuple[Decoder, dict]:
+         values: dict | None = None, smooth: bool = True, refine: bool = True,
+         proposals: Sequence | None = None) -> tuple[Decoder, dict]:
     """Grid-search threshold, min_dist and max_dist for F1 at ``T`` on these frames.
+
+    ``proposals`` (one (P, 2) array per frame) replaces the stride proposals, for a model
+    that predicts each person's o-space.
 
     With ``smooth`` (the default) each setting is judged by the mean F1 over its
     neighbours in the grid (3x3x3), which prefers broad optima: settings picked on a few
@@ -179,7 +188,8 @@ def tune(heatmaps: Sequence, frames: Sequence, grid: Grid, stride: float, T=T_CA
     th, md, xd = (np.asarray(values[k], float) for k in ("threshold", "min_dist", "max_dist"))
     Tf = _parse_T(T)
     peaks = [find_peaks(h, grid, 0.0, refine) for h in heatmaps]
-    props = [transactional_points(f.xy, f.yaw, stride) for f in frames]
+    props = ([transactional_points(f.xy, f.yaw, stride) for f in frames] if proposals is None
+             else [np.asarray(p, float).reshape(-1, 2) for p in proposals])
     f1 = np.zeros((len(th), len(md), len(xd)))
     seen = {}
     for a, b in itertools.product(range(len(th)), range(len(md))):
@@ -203,7 +213,10 @@ def tune(heatmaps: Sequence, frames: Sequence, grid: Grid, stride: float, T=T_CA
                 counts.append(seen[key])
             f1[a, b, c_] = _f1(counts)
     judged = ndimage.uniform_filter(f1, size=3, mode="nearest") if smooth else f1
-    a, b, c_ = np.unravel_index(int(np.argmax(judged)), f1.shape)
+    # Ties (common: on few frames F1 is often flat along a parameter) go to the first
+    # setting in search order -- smallest threshold, min_dist, max_dist. Rounding first
+    # keeps the filter's float noise from breaking ties at random.
+    a, b, c_ = np.unravel_index(int(np.argmax(np.round(judged, 9))), f1.shape)
     dec = Decoder(grid=grid, stride=float(stride), threshold=float(th[a]), min_dist=float(md[b]),
                   max_dist=float(xd[c_]), refine=refine)
     return dec, {"f1": f1, "values": {"threshold": th, "min_dist": md, "max_dist": xd},

@@ -77,14 +77,55 @@ class GroupDetector:
             v = self.room_encoder.transform([room])[0]
         return torch.from_numpy(np.asarray(v, np.float32))[None]
 
-    def predict_heatmaps(self, frames: Sequence, room=None, flip=_ORIGINAL, source: str = "") -> np.ndarray:
-        """Heatmaps ``(N, ny, nx)`` of frames seen in the training room (or ``room``, an image)."""
-        x, m = encode_scenes(frames, self.normalizer, self.max_people, source)
+    @property
+    def scene_centred(self) -> bool:
+        """True for a detector whose grid moves with the scene (:mod:`ospace_lib.anyroom`)."""
+        return bool(self.config.get("scene_centred"))
+
+    def _offsets(self, frames) -> list:
+        from .anyroom import scene_offset
+
+        return [scene_offset(f.xy, self.grid.extent[2]) for f in frames]
+
+    def to_canvas(self, frames) -> list:
+        """Frames moved onto the detector's grid (identity unless scene-centred)."""
+        if not self.scene_centred:
+            return list(frames)
+        return [f.replace(xy=f.xy + o) for f, o in zip(frames, self._offsets(frames))]
+
+    def to_canvas_points(self, frames, points) -> list:
+        """Per-frame points (P, 2) in room coordinates moved like :meth:`to_canvas`."""
+        if not self.scene_centred:
+            return list(points)
+        return [p + o for p, o in zip(points, self._offsets(frames))]
+
+    def predict_outputs(self, frames: Sequence, room=None, flip=_ORIGINAL, source: str = ""):
+        """Heatmaps ``(N, ny, nx)`` on the detector's grid and each frame's learned o-space
+        proposals in the frame's own coordinates ((P, 2) arrays, or None for a network
+        without a person head)."""
+        placed = self.to_canvas(frames)
+        x, m = encode_scenes(placed, self.normalizer, self.max_people, source)
         p = max(1, int(m.sum(1).max())) if len(m) else 1
         r = self._room_vector(room, flip).expand(len(frames), -1)
         with torch.no_grad():
-            out = self.net(torch.from_numpy(x[:, :p]), torch.from_numpy(m[:, :p]), r)
-        return out.numpy().reshape((len(frames),) + self.grid.shape)
+            out, per = self.net.forward_all(torch.from_numpy(x[:, :p]), torch.from_numpy(m[:, :p]), r)
+        hms = out.numpy().reshape((len(frames),) + self.grid.shape)
+        if per is None:
+            return hms, None
+        per = per.numpy()
+        return hms, [f.xy + per[k, : f.n_people, :2] for k, f in enumerate(frames)]
+
+    def decode_frames(self, frames, hms, props=None, T: str | None = None) -> list:
+        """Groups of each frame from outputs of :meth:`predict_outputs`, with the decoder
+        tuned for ``T`` (default: the detector's current one)."""
+        dec = self.decoder if T is None else self.decoders[T]
+        placed = self.to_canvas(frames)
+        props = [None] * len(frames) if props is None else self.to_canvas_points(frames, props)
+        return [dec.groups(h, f, p) for h, f, p in zip(hms, placed, props)]
+
+    def predict_heatmaps(self, frames: Sequence, room=None, flip=_ORIGINAL, source: str = "") -> np.ndarray:
+        """Heatmaps ``(N, ny, nx)`` of frames seen in the training room (or ``room``, an image)."""
+        return self.predict_outputs(frames, room, flip, source)[0]
 
     def use_decoder(self, T: str) -> "GroupDetector":
         """Decode with the parameters tuned for F1 at ``T`` ("2/3" or "1")."""
@@ -95,10 +136,11 @@ class GroupDetector:
 
     def predict_frames(self, frames: Sequence, room=None, room_extent=None, source: str = "") -> list:
         """Groups (tuples of ids, two or more people) of each frame."""
-        if room_extent is not None and tuple(map(float, room_extent)) != self.grid.extent:
+        if (room_extent is not None and not self.scene_centred
+                and tuple(map(float, room_extent)) != self.grid.extent):
             raise ValueError(f"this detector was trained for the room {self.grid.extent}, not {tuple(room_extent)}")
-        hms = self.predict_heatmaps(frames, room, source=source)
-        return [self.decoder.groups(h, f) for h, f in zip(hms, frames)]
+        hms, props = self.predict_outputs(frames, room, source=source)
+        return self.decode_frames(frames, hms, props)
 
     def predict(self, xy, yaw, room=None) -> dict:
         """Groups in one frame.
@@ -111,7 +153,9 @@ class GroupDetector:
             Orientations in radians.
         room : ndarray (H, W, 3) uint8, optional
             An overhead map of the room; default: the training room's own map vector
-            (stored in the checkpoint, so no CNN runs).
+            (stored in the checkpoint, so no CNN runs). Scene-centred detectors
+            (:mod:`ospace_lib.anyroom`) use no room map: positions may be in any floor
+            frame, the grid is centred on the people.
 
         Returns
         -------
@@ -128,8 +172,12 @@ class GroupDetector:
         if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(yaw))):
             raise ValueError("positions and orientations must be finite")
         f = Frame(timestamp=0, ids=np.arange(len(xy)), xy=xy, yaw=yaw)
-        hm = self.predict_heatmaps([f], room)[0]
-        lab, centres = self.decoder.decode(hm, f.xy, f.yaw)
+        hms, props = self.predict_outputs([f], room)
+        hm = hms[0]
+        (g,) = self.to_canvas([f])
+        p = None if props is None else self.to_canvas_points([f], props)[0]
+        lab, centres = self.decoder.decode(hm, g.xy, g.yaw, p)
+        centres = centres - (g.xy[0] - f.xy[0] if len(xy) else 0.0)  # back to room coordinates
         groups = [list(g) for g in labels_to_groups(np.arange(len(xy)), lab)]
         # centres in the order of the groups
         order = [int(lab[g[0]]) for g in groups]

@@ -162,15 +162,22 @@ class PeopleEncoder(nn.Module):
         self.mlp = nn.Sequential(*layers)
         self.out_features = c
 
-    def forward(self, people: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    def forward(self, people: torch.Tensor, mask: torch.Tensor, local_layer: int | None = None):
         """``people`` (B, M, F), ``mask`` (B, M) bool -> (B, D).
 
-        A scene with nobody in it encodes as zeros.
+        A scene with nobody in it encodes as zeros. With ``local_layer`` k, also return the
+        per-slot features after the k-th convolution, (B, M, widths[k]).
         """
-        h = self.mlp(people.transpose(1, 2))  # (B, D, M)
+        h = people.transpose(1, 2)
+        local = None
+        for k, layer in enumerate(self.mlp):
+            h = layer(h)
+            if local_layer is not None and k == 2 * local_layer + 1:  # after conv k's ReLU
+                local = h.transpose(1, 2)
         h = h.masked_fill(~mask[:, None, :], float("-inf"))
         out = h.max(dim=2).values
-        return torch.where(torch.isfinite(out), out, torch.zeros_like(out))
+        out = torch.where(torch.isfinite(out), out, torch.zeros_like(out))
+        return out if local_layer is None else (out, local)
 
 
 class OSpaceNet(nn.Module):
@@ -189,13 +196,18 @@ class OSpaceNet(nn.Module):
         overfit.
     dropout : float
         Dropout before the last layer (0: none, as in the paper).
+    person_head : bool
+        Beyond the paper: also predict, for each person, the offset from their position
+        to their group's o-space (metres) and whether they are in a group at all -- a
+        PointNet segmentation head on each slot's local features joined with the global
+        ones. Decoding then uses these learned proposals instead of a fixed stride.
     """
 
     def __init__(self, n_cells: int, room_dim: int = 0, widths=(64, 128, 256, 1024), hidden: int = 1024,
-                 dropout: float = 0.0, in_features: int = 18):
+                 dropout: float = 0.0, in_features: int = 18, person_head: bool = False):
         super().__init__()
         self.config = {"n_cells": n_cells, "room_dim": room_dim, "widths": tuple(widths), "hidden": hidden,
-                       "dropout": dropout, "in_features": in_features}
+                       "dropout": dropout, "in_features": in_features, "person_head": person_head}
         self.people = PeopleEncoder(in_features, widths)
         self.head = nn.Sequential(
             nn.Linear(self.people.out_features + room_dim, hidden),
@@ -204,10 +216,34 @@ class OSpaceNet(nn.Module):
             nn.Linear(hidden, n_cells),
         )
 
-    def forward(self, people, mask, room=None):
-        z = self.people(people, mask)
+        if person_head:
+            local = widths[1]
+            self.person = nn.Sequential(
+                nn.Linear(local + self.people.out_features + room_dim, 256),
+                nn.ReLU(),
+                nn.Linear(256, 3),
+            )
+
+    def _scene(self, people, mask, room, local: bool):
+        out = self.people(people, mask, 1 if local else None)
+        z, loc = out if local else (out, None)
         if self.config["room_dim"]:
             if room is None:
                 raise ValueError("this network needs a room vector")
             z = torch.cat([z, room], dim=1)
+        return z, loc
+
+    def forward(self, people, mask, room=None):
+        """Heatmap values (B, n_cells)."""
+        z, _ = self._scene(people, mask, room, False)
         return self.head(z)
+
+    def forward_all(self, people, mask, room=None):
+        """Heatmap (B, n_cells) and, with a person head, per-slot (B, M, 3): offset x, y and
+        the logit of being in a group."""
+        z, loc = self._scene(people, mask, room, self.config["person_head"])
+        hm = self.head(z)
+        if not self.config["person_head"]:
+            return hm, None
+        per = torch.cat([loc, z[:, None, :].expand(-1, loc.shape[1], -1)], dim=2)
+        return hm, self.person(per)

@@ -14,7 +14,8 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["Grid", "transactional_points", "ospace_centres", "heatmap", "frame_heatmap", "fit_stride"]
+__all__ = ["Grid", "transactional_points", "ospace_centres", "heatmap", "frame_heatmap", "fit_stride",
+           "person_targets"]
 
 
 @dataclass(frozen=True)
@@ -135,3 +136,18 @@ def fit_stride(frames: Sequence, D: float) -> float:
     if cnt == 0:
         raise ValueError("no grouped people to fit a stride on")
     return num / cnt
+
+
+def person_targets(frame, D: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per person: the offset (P, 2) from their position to their group's o-space centre,
+    and whether they are in a conversational group (P,) (offset 0 for those who are not)."""
+    groups, centres = ospace_centres(frame, D)
+    pos = {int(i): k for k, i in enumerate(frame.ids)}
+    off = np.zeros((frame.n_people, 2))
+    grouped = np.zeros(frame.n_people, dtype=bool)
+    for g, c in zip(groups, centres):
+        for m in g:
+            if m in pos:
+                off[pos[m]] = c - frame.xy[pos[m]]
+                grouped[pos[m]] = True
+    return off, grouped

@@ -20,7 +20,7 @@ from .decode import tune
 from .detector import GroupDetector
 from .features import MAX_PEOPLE, Normalizer, encode_scenes
 from .model import OSpaceNet, RoomEncoder
-from .ospace import Grid, fit_stride, frame_heatmap
+from .ospace import Grid, fit_stride, frame_heatmap, person_targets
 
 __all__ = ["TrainConfig", "example_weights", "flipped_examples", "fit", "train_cli", "set_seed"]
 
@@ -50,6 +50,8 @@ class TrainConfig:
     flips: bool = True
     use_room: bool = True
     tune_T: str = "2/3"
+    person_head: bool = False
+    person_weight: float = 0.05
 
 
 def set_seed(seed: int) -> None:
@@ -84,6 +86,25 @@ def flipped_examples(frames, extent, grid, D, sigma, flips):
     return out, np.asarray(idx), np.asarray(targets, dtype=np.float32)
 
 
+def _person_arrays(frames, D, p_max):
+    """Offsets (N, p_max, 2) to each person's o-space and in-a-group flags (N, p_max)."""
+    off = np.zeros((len(frames), p_max, 2), np.float32)
+    grp = np.zeros((len(frames), p_max), np.float32)
+    for k, f in enumerate(frames):
+        o, g = person_targets(f, D)
+        off[k, : f.n_people], grp[k, : f.n_people] = o, g
+    return off, grp
+
+
+def _person_loss(per, off, grp, mask):
+    """Squared offset error over grouped people + cross-entropy of being grouped, over real slots."""
+    m = mask.float()
+    sq = ((per[..., :2] - off) ** 2).sum(-1)
+    off_loss = (sq * grp * m).sum() / (grp * m).sum().clamp(min=1)
+    bce = torch.nn.functional.binary_cross_entropy_with_logits(per[..., 2], grp, reduction="none")
+    return off_loss + (bce * m).sum() / m.sum().clamp(min=1)
+
+
 def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, config: TrainConfig | None = None,
         progress: bool = True, source: str = "") -> GroupDetector:
     """Train on ``train_frames`` (flipped four ways), stop early on ``val_frames``, tune decoding.
@@ -98,7 +119,7 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
         The overhead map of the room (row 0 at the smallest y). None, or
         ``config.use_room=False``: no room features.
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # not tqdm.auto: it warns on stderr in kernels without ipywidgets
 
     cfg = config or TrainConfig()
     set_seed(cfg.seed)
@@ -123,11 +144,14 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
     # Only as many slots as the most crowded frame: the masked max makes the rest inert.
     p_max = max(1, int(max(tr_m.sum(1).max(), va_m.sum(1).max() if len(va_m) else 0)))
     T = lambda a: torch.from_numpy(np.ascontiguousarray(a))
-    tr = [T(tr_x[:, :p_max]), T(tr_m[:, :p_max]), T(room_vecs[tr_flip]), T(tr_y), T(w)]
+    tr_off, tr_grp = _person_arrays(tr_frames, cfg.D, p_max)
+    tr = [T(tr_x[:, :p_max]), T(tr_m[:, :p_max]), T(room_vecs[tr_flip]), T(tr_y), T(w), T(tr_off), T(tr_grp)]
     va = [T(va_x[:, :p_max]), T(va_m[:, :p_max]), T(room_vecs[va_flip]), T(va_y)]
 
-    net = OSpaceNet(grid.n_cells, room_vecs.shape[1], cfg.widths, cfg.hidden, cfg.dropout)
-    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    net = OSpaceNet(grid.n_cells, room_vecs.shape[1], cfg.widths, cfg.hidden, cfg.dropout,
+                    person_head=cfg.person_head)
+    # foreach: the update over all tensors at once; faster on the CPU than the default loop, same numbers
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)
     gen = torch.Generator().manual_seed(cfg.seed)
     best, best_loss, since, history = None, float("inf"), 0, {"train_loss": [], "val_loss": []}
     bar = tqdm(range(cfg.epochs), desc="train", unit="epoch", disable=not progress, leave=False)
@@ -137,9 +161,11 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
         total = 0.0
         for s in range(0, len(perm), cfg.batch_size):
             b = perm[s:s + cfg.batch_size]
-            x, m, r, y, wb = (t[b] for t in tr)
-            out = net(x, m, r)
+            x, m, r, y, wb, off, grp = (t[b] for t in tr)
+            out, per = net.forward_all(x, m, r)
             loss = (((out - y) ** 2).mean(dim=1) * wb).sum() / wb.sum()
+            if per is not None:
+                loss = loss + cfg.person_weight * _person_loss(per, off, grp, m)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -165,10 +191,10 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
                         room_vectors={fl: v for fl, v in zip(flips, room_vecs)}, D=cfg.D, stride=stride,
                         config=asdict(cfg), history=history, max_people=cfg.max_people)
     # Decoding tuned on validation for each threshold T; predictions use ``tune_T``'s.
-    val_hm = list(det.predict_heatmaps(val_frames))
+    val_hm, val_prop = det.predict_outputs(val_frames)
     tuned_f1 = {}
     for T in ("2/3", "1"):
-        det.decoders[T], info = tune(val_hm, list(val_frames), grid, stride, T=T)
+        det.decoders[T], info = tune(list(val_hm), list(val_frames), grid, stride, T=T, proposals=val_prop)
         tuned_f1[T] = info["best_f1"]
     det.decoder = det.decoders[cfg.tune_T]
     det.history.update({"best_epoch": int(np.argmin(history["val_loss"])), "val_f1_tuned": tuned_f1,

@@ -112,3 +112,21 @@ def test_bad_checkpoint_and_inputs(tmp_path, trained):
         det.predict([[np.nan, 0.0]], [0.0])
     with pytest.raises(ValueError, match="orientations"):
         det.predict([[1.0, 0.0]], [0.0, 1.0])
+
+
+def test_person_head_learns_offsets_and_is_used_for_decoding(cocktail):
+    """Beyond the paper: a per-person head; its proposals replace the fixed stride."""
+    sp = seq_split(len(cocktail))
+    train, val = cocktail.frames[sp["train"]][::4], cocktail.frames[sp["val"]]
+    det = fit(train, val, cocktail.extent, None, TrainConfig(epochs=4, patience=4, person_head=True), progress=False)
+    hms, props = det.predict_outputs(val)
+    assert hms.shape == (len(val), 12, 10) and len(props) == len(val)
+    assert all(p.shape == f.xy.shape for p, f in zip(props, val))
+    # the learned proposals are the positions moved by the predicted offsets, order-invariant per person
+    f = val[3]
+    perm = np.arange(f.n_people)[::-1]
+    shuffled = f.replace(ids=f.ids[perm], xy=f.xy[perm], yaw=f.yaw[perm])
+    _, p2 = det.predict_outputs([shuffled])
+    assert np.allclose(p2[0], props[3][perm], atol=1e-5)
+    # the history shows the training loss went down
+    assert det.history["train_loss"][-1] < det.history["train_loss"][0]

@@ -79,3 +79,13 @@ def test_fitted_stride_is_plausible(cocktail):
     s = fit_stride(cocktail.frames[:256], 0.7)
     # least squares against centres built with D = 0.7 m: a little shorter than D
     assert 0.5 < s < 0.7
+
+
+def test_person_targets_point_at_the_group_centre():
+    from ospace_lib.ospace import person_targets
+
+    f = Frame(timestamp=0, ids=[1, 2, 3], xy=[[1.0, 1.0], [2.4, 1.0], [4.0, 4.0]], yaw=[0.0, np.pi, 0.0],
+              groups=((1, 2), (3,)))
+    off, grouped = person_targets(f, D=0.7)
+    assert grouped.tolist() == [True, True, False]
+    assert np.allclose(off, [[0.7, 0.0], [-0.7, 0.0], [0.0, 0.0]])
