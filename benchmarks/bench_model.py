@@ -5,6 +5,7 @@ Targets (issue: the paper's pipeline): training with the command line's defaults
 batch and 10 ms for one frame. Exits non-zero when a target is missed.
 
     python benchmarks/bench_model.py [--model CKPT]   # --model: skip training, time that checkpoint
+    python benchmarks/bench_model.py --pretrained     # the committed any-room detector: one frame <= 5 ms
 """
 
 import argparse
@@ -18,6 +19,7 @@ import torch
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--model")
+    ap.add_argument("--pretrained", action="store_true")
     args = ap.parse_args()
 
     from ospace_lib.datasets import load_dataset, seq_split
@@ -30,7 +32,11 @@ def main():
     train, val = ds.frames[sp["train"]], ds.frames[sp["val"]]
     ok = True
     print(f"torch threads: {torch.get_num_threads()}")
-    if args.model:
+    single_target = 10.0
+    if args.pretrained:
+        det = GroupDetector.pretrained()
+        single_target = 5.0
+    elif args.model:
         det = GroupDetector.load(args.model)
     else:
         t = time.perf_counter()
@@ -58,8 +64,9 @@ def main():
         single.append((time.perf_counter() - t) * 1e3)
     med = statistics.median(single)
     p90 = sorted(single)[int(0.9 * len(single))]
-    print(f"one frame at a time (GroupDetector.predict): median {med:.2f} ms, p90 {p90:.2f} ms (target <= 10 ms)")
-    ok &= med <= 10.0
+    print(f"one frame at a time (GroupDetector.predict): median {med:.2f} ms, p90 {p90:.2f} ms "
+          f"(target <= {single_target:g} ms)")
+    ok &= med <= single_target
     print("OK" if ok else "TARGET MISSED")
     return 0 if ok else 1
 

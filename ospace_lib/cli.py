@@ -78,7 +78,7 @@ def cmd_train(args):
 def cmd_reproduce(args):
     from .reproduce import reproduce
 
-    reproduce(out=Path(args.out), quick=args.quick)
+    reproduce(out=Path(args.out), quick=args.quick, beyond=not args.paper_only)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -120,6 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", help="run every experiment and write reports/")
     r.add_argument("--out", default="reports/")
     r.add_argument("--quick", action="store_true", help="short schedules (for smoke tests)")
+    r.add_argument("--paper-only", action="store_true", help="skip the beyond-the-paper experiments")
     r.set_defaults(func=cmd_reproduce)
     return p
 

@@ -209,6 +209,16 @@ class GroupDetector:
         return path
 
     @classmethod
+    def pretrained(cls) -> "GroupDetector":
+        """The committed detector for rooms of any size (:mod:`ospace_lib.anyroom`), trained on
+        the training parts of Cocktail Party, Coffee Break and SALSA. ``make reproduce``
+        rebuilds it (``ospace_lib/pretrained/anyroom.pt``)."""
+        path = Path(__file__).parent / "pretrained" / "anyroom.pt"
+        if not path.is_file():
+            raise FileNotFoundError(f"{path.name}: no pretrained checkpoint in this installation; run `make reproduce`")
+        return cls.load(path)
+
+    @classmethod
     def load(cls, path) -> "GroupDetector":
         """Load a checkpoint written by :meth:`save` (clear ValueError if it is not one)."""
         path = Path(path)

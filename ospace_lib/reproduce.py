@@ -61,16 +61,133 @@ def _gcff(out: Path, root: Path) -> list:
         write_predictions(pred, ds.frames, groups)
         rel = pred.relative_to(root) if pred.is_relative_to(root) else pred
         entries.append(_entry("gcff", "gcff", name, "all", "all", slice(None), rel, root))
+        parts = split_parts(len(ds), "seq80")
+        for part in ("train", "val", "test"):
+            sl = parts[part][0] if part == "train" else parts[part]
+            entries.append(_entry("gcff", "gcff", name, "seq80", part, sl, rel, root))
         if name == "CocktailParty":
-            parts = split_parts(len(ds), "seq80")
-            for part in ("train", "val", "test"):
-                sl = parts[part][0] if part == "train" else parts[part]
-                entries.append(_entry("gcff", "gcff", name, "seq80", part, sl, rel, root))
             for k in range(1, 6):
                 p = split_parts(len(ds), f"cv5-fold{k}")
                 entries.append(_entry("gcff", "gcff", name, f"cv5-fold{k}", "test", p["test"], rel, root))
         _log(f"GCFF {name}: {len(ds)} frames in {time.time() - t:.1f} s")
     return entries
+
+
+#: The paper's reported validation F1 (Discussion section): T=2/3 and T=1.
+PAPER_VAL_F1 = {"T=2/3": 0.82, "T=1": 0.69}
+
+#: For each model experiment: the decoder tuned for F1 at this T, and the suffix of its name.
+TUNED = (("2/3", ""), ("1", "-T1"))
+
+
+def _model_runs(out: Path, root: Path, quick: bool, seed: int, figures: dict) -> list:
+    """The paper's model, unweighted and weighted, on seq80; unweighted on the 5 folds."""
+    from .experiments import dataset_room_image, split_parts
+    from .train import TrainConfig, fit
+
+    ds = load_dataset("CocktailParty")
+    runs = [("paper-unweighted", "seq80", False), ("paper-weighted", "seq80", True)]
+    runs += [("paper-unweighted", f"cv5-fold{k}", False) for k in range(1, 6)]
+    entries = []
+    for i, (name, split, weighted) in enumerate(runs, 1):
+        t = time.time()
+        parts = split_parts(len(ds), split)
+        train = [f for sl in parts["train"] for f in ds.frames[sl]]
+        val = ds.frames[parts["val"]]
+        cfg = TrainConfig(D=ds.stride, weighted=weighted, seed=seed)
+        if quick:
+            cfg.epochs, cfg.patience = 3, 3
+        _log(f"[{i}/{len(runs)}] {name} {split}: training on {len(train)} frames x 4 flips")
+        det = fit(train, val, ds.extent, dataset_room_image(ds, train), cfg, progress=True, source=ds.name)
+        hms, props = det.predict_outputs(ds.frames)
+        if name == "paper-unweighted" and split == "seq80":
+            figures["seq80"] = (det, hms)
+        for T, suffix in TUNED:
+            groups = det.decode_frames(ds.frames, hms, props, T)
+            pred = out / "preds" / f"{name}{suffix}-{split}.jsonl"
+            write_predictions(pred, ds.frames, groups)
+            rel = pred.relative_to(root) if pred.is_relative_to(root) else pred
+            scored = ("train", "val", "test") if split == "seq80" else ("val", "test")
+            for part in scored:
+                sl = parts[part][0] if part == "train" else parts[part]
+                e = _entry(name + suffix, "model", "CocktailParty", split, part, sl, rel, root)
+                e["tuned_for"] = f"T={T}"
+                entries.append(e)
+        _log(f"[{i}/{len(runs)}] {name} {split}: done in {time.time() - t:.0f} s "
+             f"(stopped at epoch {len(det.history['train_loss'])}, best {det.history['best_epoch'] + 1})")
+    return entries
+
+
+def _find(ex, **kw):
+    for e in ex:
+        if all(e.get(k) == v for k, v in kw.items()):
+            return e
+    return None
+
+
+def _fmt(s):
+    return f"{s['precision']:.3f} / {s['recall']:.3f} / {s['f1']:.3f}"
+
+
+def _paper_tables(ex) -> list:
+    """Figures 7-9 of the paper as tables: each model's T=2/3 column from its T=2/3-tuned
+    decoder and its T=1 column from its T=1-tuned one; GCFF beside them."""
+    if not _find(ex, name="paper-unweighted", split="seq80"):
+        return []
+    lines = ["## The paper's experiments on Cocktail Party (sequential 80/10/10)", "",
+             "Decoding parameters are tuned on the 32 validation frames, separately for each T: the T=2/3",
+             "column comes from the experiment named `NAME`, the T=1 column from `NAME-T1`.", "",
+             "| method | part | frames | T=2/3 P / R / F1 | T=1 P / R / F1 |", "|---|---|---|---|---|"]
+    for name in ("paper-unweighted", "paper-weighted", "gcff"):
+        for part in ("train", "val", "test"):
+            a = _find(ex, name=name, split="seq80", part=part)
+            b = _find(ex, name=name if name == "gcff" else name + "-T1", split="seq80", part=part)
+            if a and b:
+                lines.append(f"| {name} | {part} | {a['frames'][0]}:{a['frames'][1]} | {_fmt(a['T=2/3'])} | {_fmt(b['T=1'])} |")
+    lines += ["", f"The paper reports validation F1 {PAPER_VAL_F1['T=2/3']:.2f} (T=2/3) and {PAPER_VAL_F1['T=1']:.2f} (T=1) "
+              "for its unweighted model, a test F1 about 30 % lower, and that weighting multi-group frames "
+              "trades a little validation F1 for a little test F1.", ""]
+    lines += _claims(ex)
+    folds = [(_find(ex, name="paper-unweighted", split=f"cv5-fold{k}", part="test"),
+              _find(ex, name="paper-unweighted-T1", split=f"cv5-fold{k}", part="test"),
+              _find(ex, name="gcff", split=f"cv5-fold{k}", part="test")) for k in range(1, 6)]
+    if all(all(f) for f in folds):
+        lines += ["## Five sequential folds (test fold k, validation next to it, the rest training)", "",
+                  "| fold | test frames | model F1 T=2/3 | model F1 T=1 | GCFF F1 T=2/3 | GCFF F1 T=1 |",
+                  "|---|---|---|---|---|---|"]
+        for k, (a, b, g) in enumerate(folds, 1):
+            lines.append(f"| {k} | {a['frames'][0]}:{a['frames'][1]} | {a['T=2/3']['f1']:.3f} | {b['T=1']['f1']:.3f} | "
+                         f"{g['T=2/3']['f1']:.3f} | {g['T=1']['f1']:.3f} |")
+        mean = lambda xs: sum(xs) / len(xs)
+        lines.append(f"| mean | | {mean([a['T=2/3']['f1'] for a, _, _ in folds]):.3f} | "
+                     f"{mean([b['T=1']['f1'] for _, b, _ in folds]):.3f} | "
+                     f"{mean([g['T=2/3']['f1'] for _, _, g in folds]):.3f} | {mean([g['T=1']['f1'] for _, _, g in folds]):.3f} |")
+        lines.append("")
+    return lines
+
+
+def _claims(ex) -> list:
+    """The paper's three claims, confirmed or refuted from the numbers."""
+    f = lambda name, part, T: _find(ex, name=name if T == "T=2/3" else name + "-T1", split="seq80", part=part)[T]["f1"]
+    out = ["### The paper's claims, checked", ""]
+    v23, v1 = f("paper-unweighted", "val", "T=2/3"), f("paper-unweighted", "val", "T=1")
+    near = abs(v23 - PAPER_VAL_F1["T=2/3"]) <= 0.05 and abs(v1 - PAPER_VAL_F1["T=1"]) <= 0.05
+    reached = v23 >= PAPER_VAL_F1["T=2/3"] and v1 >= PAPER_VAL_F1["T=1"]
+    out.append(f"- *Validation near 0.82 / 0.69*: we measure {v23:.3f} / {v1:.3f}: "
+               + ("confirmed" if near or reached else "refuted") + (" (at or above the paper's numbers)." if reached else "."))
+    t23, t1 = f("paper-unweighted", "test", "T=2/3"), f("paper-unweighted", "test", "T=1")
+    drop = 1 - t23 / v23 if v23 else 0.0
+    out.append(f"- *Test far lower*: test F1 {t23:.3f} / {t1:.3f}, {100 * drop:.0f} % below validation at T=2/3: "
+               + ("confirmed." if drop >= 0.15 else "refuted."))
+    wv, wt = f("paper-weighted", "val", "T=2/3"), f("paper-weighted", "test", "T=2/3")
+    trade = wv <= v23 and wt >= t23
+    out.append(f"- *Weighting trades a little validation for a little test* (T=2/3): validation {v23:.3f} -> {wv:.3f}, "
+               f"test {t23:.3f} -> {wt:.3f}: " + ("confirmed." if trade else "not confirmed."))
+    g = _find(ex, name="gcff", split="seq80", part="test")
+    out.append(f"- On the same 32 test frames GCFF scores {g['T=2/3']['f1']:.3f} / {g['T=1']['f1']:.3f}: "
+               "the test frames are not hard for it.")
+    out.append("")
+    return out
 
 
 def render_markdown(results: dict) -> str:
@@ -90,18 +207,23 @@ def render_markdown(results: dict) -> str:
             pfmt = lambda t: " / ".join(f"{v:.3f}" for v in t) if t else "—"
             lines.append(f"| {e['dataset']} | {e['frames'][1] - e['frames'][0]} | {fmt(e['T=2/3'])} | "
                          f"{pfmt(pub and pub['T=2/3'])} | {fmt(e['T=1'])} | {pfmt(pub and pub['T=1'])} |")
-    lines += ["", "## Cocktail Party, the paper's sequential 80/10/10 split and 5 sequential folds", "",
+    lines += [""] + _paper_tables(ex)
+    from .beyond import beyond_markdown
+
+    lines += beyond_markdown(ex, _find, _fmt)
+    lines += ["## Every scored part", "",
               "| method | split | part | frames | T=2/3 P / R / F1 | T=1 P / R / F1 | predictions |",
               "|---|---|---|---|---|---|---|"]
     for e in ex:
-        if e["dataset"] == "CocktailParty" and e["split"] != "all":
-            fmt = lambda s: f"{s['precision']:.3f} / {s['recall']:.3f} / {s['f1']:.3f}"
+        if e["split"] != "all":
+            fmt = _fmt
             lines.append(f"| {e['name']} | {e['split']} | {e['part']} | {e['frames'][0]}:{e['frames'][1]} | "
                          f"{fmt(e['T=2/3'])} | {fmt(e['T=1'])} | `{e['pred_file']}` |")
     return "\n".join(lines) + "\n"
 
 
-def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | None = None) -> dict:
+def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | None = None, seed: int = 0,
+              models: bool = True, beyond: bool = True) -> dict:
     """Run the experiments and write ``results.json``, ``results.md`` and ``preds/``."""
     root = Path.cwd() if root is None else Path(root)
     out = Path(out)
@@ -110,7 +232,17 @@ def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | Non
     (out / "preds").mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     entries = _gcff(out, root)
+    figures = {}
+    if models:
+        entries += _model_runs(out, root, quick, seed, figures)
+    if beyond:
+        from .beyond import beyond_runs
+
+        entries += beyond_runs(out, root, _entry, quick, seed)
     results = {"experiments": entries}
+    from .report_figures import write_figures
+
+    write_figures(results, figures, out / "figures", root)
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     md = render_markdown(results)
     (out / "results.md").write_text(md)

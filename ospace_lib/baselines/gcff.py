@@ -58,7 +58,7 @@ import numpy as np
 
 from ..groups import labels_to_groups
 
-__all__ = ["GCFF", "labels_to_groups", "MAX_EXACT_LABELS", "SOLVERS"]
+__all__ = ["GCFF", "tune_gcff", "labels_to_groups", "MAX_EXACT_LABELS", "SOLVERS"]
 
 #: Units of the reference implementation: centimetres per metre.
 _CM = 100.0
@@ -396,3 +396,22 @@ def _solve_exact(cost, h):
     s = best[0] | (best[1] << lo)
     open_ = np.array([l for l in range(L) if s >> l & 1])
     return open_[np.argmin(cost[:, open_], axis=1)]
+
+
+def tune_gcff(frames, strides=(0.4, 0.5, 0.6, 0.7, 0.8), mdls=(1.0, 2.0, 3.0, 4.0, 6.0, 8.0), T="2/3"):
+    """GCFF's stride (m) and mdl (m²) chosen by F1 at ``T`` on annotated (training) frames.
+
+    For datasets without published parameters (SALSA). Returns ``(GCFF, {(stride, mdl): F1})``.
+    """
+    from ..metrics import f1_at
+
+    frames = list(frames)
+    if not frames:
+        raise ValueError("no frames to tune GCFF on")
+    truth = [f.groups for f in frames]
+    scores = {}
+    for s in strides:
+        for m in mdls:
+            scores[(float(s), float(m))] = f1_at(truth, GCFF(stride=s, mdl=m).predict(frames), T)
+    best = max(scores, key=lambda k: (scores[k], -k[0], -k[1]))
+    return GCFF(stride=best[0], mdl=best[1]), scores

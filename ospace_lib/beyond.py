@@ -1,0 +1,204 @@
+"""Beyond the paper: the experiments of ``reproduce`` whose names start with ``beyond-``.
+
+* An ablation on Cocktail Party's 80/10/10 split: the paper's model, + a per-person head,
+  + a scene-centred grid with random rotations (one room), + every other dataset's
+  training frames (the model we put forward, ``beyond-anyroom``).
+* ``beyond-anyroom`` on the five sequential folds of Cocktail Party, beside GCFF.
+* The same model's test F1 on every dataset (one network for every room), beside GCFF
+  (published parameters; SALSA's tuned on its training frames).
+* Leave one dataset out: trained on the others, tested on all frames of the one left out.
+
+Nothing is tuned on test frames: early stopping and decoding use validation frames only.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from .datasets import load_dataset
+from .experiments import dataset_room_image, split_parts
+from .predictions import write_predictions
+
+__all__ = ["beyond_runs", "beyond_markdown", "OTHER_DATASETS", "PUT_FORWARD", "PRETRAINED"]
+
+OTHER_DATASETS = ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA")
+ALL_DATASETS = ("CocktailParty",) + OTHER_DATASETS
+PUT_FORWARD = "beyond-anyroom"
+#: SALSA's frames are 3 s apart and 18 people strong: every third one keeps training short.
+SALSA_STEP = 3
+#: The committed checkpoint of the put-forward model (seq80 training parts of every dataset).
+PRETRAINED = Path("ospace_lib") / "pretrained" / "anyroom.pt"
+LODO = {"CocktailParty": ("CocktailParty",), "CoffeeBreak": ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2"),
+        "SALSA": ("SALSA",)}
+
+
+def _log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _parts(ds, split="seq80"):
+    p = split_parts(len(ds), split)
+    train = [f for sl in p["train"] for f in ds.frames[sl]]
+    if ds.name == "SALSA":
+        train = train[::SALSA_STEP]
+    return train, list(ds.frames[p["val"]])
+
+
+def _write(det, ds, name, split, out, root, entry, parts_to_score):
+    """Predict every frame of ``ds`` with both tuned decoders; score the named parts."""
+    hms, props = det.predict_outputs(ds.frames, source=ds.name)
+    entries = []
+    for T, suffix in (("2/3", ""), ("1", "-T1")):
+        groups = det.decode_frames(ds.frames, hms, props, T)
+        pred = out / "preds" / f"{name}{suffix}-{split}-{ds.name.replace('/', '-')}.jsonl"
+        write_predictions(pred, ds.frames, groups)
+        rel = pred.relative_to(root) if pred.is_relative_to(root) else pred
+        for part, sl in parts_to_score:
+            e = entry(name + suffix, "model", ds.name, split, part, sl, rel, root)
+            e["tuned_for"] = f"T={T}"
+            entries.append(e)
+    return entries
+
+
+def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0) -> list:
+    """Run every ``beyond-`` experiment; ``entry`` makes a results.json entry (see reproduce)."""
+    from .anyroom import AnyRoomConfig, fit_anyroom
+    from .baselines.gcff import tune_gcff
+    from .train import TrainConfig, fit
+
+    data = {n: load_dataset(n) for n in ALL_DATASETS}
+    cp = data["CocktailParty"]
+    cfg_any = AnyRoomConfig(seed=seed)
+    if quick:
+        cfg_any.epochs, cfg_any.patience = 3, 3
+    entries = []
+
+    def stamp(msg, t):
+        _log(f"{msg}: {time.time() - t:.0f} s")
+
+    # --- ablation on Cocktail Party seq80 -------------------------------------------
+    p = split_parts(len(cp), "seq80")
+    seq_parts = [("train", p["train"][0]), ("val", p["val"]), ("test", p["test"])]
+    train, val = _parts(cp)
+    t = time.time()
+    cfg = TrainConfig(D=cp.stride, seed=seed, person_head=True)
+    if quick:
+        cfg.epochs, cfg.patience = 3, 3
+    det = fit(train, val, cp.extent, dataset_room_image(cp, train), cfg, progress=True, source=cp.name)
+    entries += _write(det, cp, "beyond-person-head", "seq80", out, root, entry, seq_parts)
+    stamp("beyond-person-head seq80", t)
+
+    t = time.time()
+    det = fit_anyroom(train, val, cfg_any, progress=True)
+    entries += _write(det, cp, "beyond-scene-cp", "seq80", out, root, entry, seq_parts)
+    stamp("beyond-scene-cp seq80", t)
+
+    # --- the put-forward model: every dataset's training frames ------------------------
+    others_train, others_val = [], []
+    for n in OTHER_DATASETS:
+        a, b = _parts(data[n])
+        others_train += a
+        others_val += b
+    for split in ["seq80"] + [f"cv5-fold{k}" for k in range(1, 6)]:
+        t = time.time()
+        tr, va = _parts(cp, split)
+        det = fit_anyroom(tr + others_train, va + others_val, cfg_any, progress=True)
+        sp = split_parts(len(cp), split)
+        parts = seq_parts if split == "seq80" else [("val", sp["val"]), ("test", sp["test"])]
+        entries += _write(det, cp, PUT_FORWARD, split, out, root, entry, parts)
+        if split == "seq80":
+            for n in OTHER_DATASETS:
+                q = split_parts(len(data[n]), "seq80")
+                entries += _write(det, data[n], PUT_FORWARD, "seq80", out, root, entry,
+                                  [("val", q["val"]), ("test", q["test"])])
+            det.save(root / PRETRAINED)
+        stamp(f"{PUT_FORWARD} {split}", t)
+
+    # --- GCFF on SALSA: stride and mdl tuned on its training frames ----------------------
+    t = time.time()
+    salsa = data["SALSA"]
+    q = split_parts(len(salsa), "seq80")
+    tr = [f for sl in q["train"] for f in salsa.frames[sl]][:: 4 if quick else SALSA_STEP]
+    g, _ = tune_gcff(tr)
+    pred = out / "preds" / "gcff-tuned-SALSA.jsonl"
+    write_predictions(pred, salsa.frames, g.predict(salsa.frames))
+    rel = pred.relative_to(root) if pred.is_relative_to(root) else pred
+    for part, sl in (("all", slice(None)), ("val", q["val"]), ("test", q["test"])):
+        e = entry("gcff-tuned", "gcff", "SALSA", "all" if part == "all" else "seq80", part, sl, rel, root)
+        e["params"] = {"stride": g.stride, "mdl": g.mdl}
+        entries.append(e)
+    stamp(f"GCFF tuned on SALSA's training frames ({g.stride} m, {g.mdl} m²)", t)
+
+    # --- leave one dataset out ------------------------------------------------------------
+    for left, names in LODO.items():
+        t = time.time()
+        tr, va = [], []
+        for n in ALL_DATASETS:
+            if n not in names:
+                a, b = _parts(data[n])
+                tr += a
+                va += b
+        det = fit_anyroom(tr, va, cfg_any, progress=True)
+        for n in names:
+            entries += _write(det, data[n], "beyond-lodo", "all", out, root, entry, [("all", slice(None))])
+        stamp(f"beyond-lodo without {left}", t)
+    return entries
+
+
+def beyond_markdown(ex, find, fmt) -> list:
+    """The report's ``beyond`` sections, from results.json's entries alone."""
+    if not find(ex, name=PUT_FORWARD, split="seq80", dataset="CocktailParty"):
+        return []
+    both = lambda name, **kw: (find(ex, name=name, **kw), find(ex, name=name if name.startswith("gcff") else name + "-T1", **kw))
+    lines = ["## Beyond the paper", "",
+             "Each T's column comes from the decoder tuned for that T on validation frames (`NAME`, `NAME-T1`).", "",
+             "### Ablation on Cocktail Party (sequential 80/10/10)", "",
+             "| model | what changed | val F1 T=2/3 | val F1 T=1 | test F1 T=2/3 | test F1 T=1 |", "|---|---|---|---|---|---|"]
+    what = {"paper-unweighted": "the paper's model",
+            "beyond-person-head": "+ per-person head: learned o-space proposals instead of a fixed stride",
+            "beyond-scene-cp": "+ grid centred on the scene, random rotation/reflection/shift/jitter, no room map",
+            PUT_FORWARD: "+ the training frames of Coffee Break and SALSA (one model for every room)",
+            "gcff": "GCFF, published parameters"}
+    for name, desc in what.items():
+        v = both(name, dataset="CocktailParty", split="seq80", part="val")
+        te = both(name, dataset="CocktailParty", split="seq80", part="test")
+        if all(v) and all(te):
+            lines.append(f"| {name} | {desc} | {v[0]['T=2/3']['f1']:.3f} | {v[1]['T=1']['f1']:.3f} | "
+                         f"{te[0]['T=2/3']['f1']:.3f} | {te[1]['T=1']['f1']:.3f} |")
+    lines += ["", f"### `{PUT_FORWARD}` on five sequential folds of Cocktail Party (test F1)", "",
+              "| fold | model T=2/3 | model T=1 | GCFF T=2/3 | GCFF T=1 |", "|---|---|---|---|---|"]
+    rows = []
+    for k in range(1, 6):
+        m = both(PUT_FORWARD, dataset="CocktailParty", split=f"cv5-fold{k}", part="test")
+        g = find(ex, name="gcff", dataset="CocktailParty", split=f"cv5-fold{k}", part="test")
+        if all(m) and g:
+            rows.append((m[0]["T=2/3"]["f1"], m[1]["T=1"]["f1"], g["T=2/3"]["f1"], g["T=1"]["f1"]))
+            lines.append(f"| {k} | " + " | ".join(f"{v:.3f}" for v in rows[-1]) + " |")
+    if rows:
+        mean = [sum(r[i] for r in rows) / len(rows) for i in range(4)]
+        lines.append("| mean | " + " | ".join(f"{v:.3f}" for v in mean) + " |")
+        lines += ["", f"Targets: mean F1 at least 0.90 (T=2/3) and 0.76 (T=1); DANTE's saved fold results "
+                  f"average about 0.865 / 0.703. Measured: {mean[0]:.3f} / {mean[1]:.3f} -> "
+                  + ("met." if mean[0] >= 0.90 and mean[1] >= 0.76 else "not met."), ""]
+    lines += ["### One model for every room: test parts (sequential 80/10/10 of each dataset)", "",
+              "| dataset | model T=2/3 | model T=1 | GCFF T=2/3 | GCFF T=1 | GCFF parameters |", "|---|---|---|---|---|---|"]
+    for n in ALL_DATASETS:
+        m = both(PUT_FORWARD, dataset=n, split="seq80", part="test")
+        gname = "gcff-tuned" if n == "SALSA" else "gcff"
+        g = find(ex, name=gname, dataset=n, split="seq80", part="test")
+        if all(m) and g:
+            src = "tuned on training frames" if n == "SALSA" else "published"
+            lines.append(f"| {n} | {m[0]['T=2/3']['f1']:.3f} | {m[1]['T=1']['f1']:.3f} | {g['T=2/3']['f1']:.3f} | "
+                         f"{g['T=1']['f1']:.3f} | {src} |")
+    lines += ["", "### Leave one dataset out (trained on the others; every frame of the one left out)", "",
+              "| left out | model T=2/3 | model T=1 | GCFF T=2/3 | GCFF T=1 |", "|---|---|---|---|---|"]
+    for n in ALL_DATASETS:
+        m = both("beyond-lodo", dataset=n, split="all", part="all")
+        g = find(ex, name="gcff-tuned" if n == "SALSA" else "gcff", dataset=n, split="all", part="all")
+        if all(m) and g:
+            lines.append(f"| {n} | {m[0]['T=2/3']['f1']:.3f} | {m[1]['T=1']['f1']:.3f} | {g['T=2/3']['f1']:.3f} | "
+                         f"{g['T=1']['f1']:.3f} |")
+    lines.append("")
+    return lines
