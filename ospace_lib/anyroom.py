@@ -21,7 +21,6 @@ dataset (see notebook 06), and rotated scenes would need rotated maps.
 
 from __future__ import annotations
 
-import copy
 import time
 from dataclasses import asdict, dataclass
 from typing import Sequence
@@ -29,11 +28,11 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from .decode import tune
 from .detector import GroupDetector
 from .features import MAX_PEOPLE, N_BUCKETS, Normalizer
 from .model import OSpaceNet
 from .ospace import Grid, fit_stride
+from .train import EarlyStopping, _person_loss, set_seed, tune_decoders
 
 __all__ = ["AnyRoomConfig", "fit_anyroom", "scene_offset", "CANVAS"]
 
@@ -169,8 +168,6 @@ def fit_anyroom(train_frames: Sequence, val_frames: Sequence, config: AnyRoomCon
     """
     from tqdm import tqdm
 
-    from .train import set_seed
-
     cfg = config or AnyRoomConfig()
     set_seed(cfg.seed)
     t0 = time.time()
@@ -189,7 +186,7 @@ def fit_anyroom(train_frames: Sequence, val_frames: Sequence, config: AnyRoomCon
     net = OSpaceNet(grid.n_cells, 0, cfg.widths, cfg.hidden, 0.0, person_head=cfg.person_head)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, foreach=True)
     gen = torch.Generator().manual_seed(cfg.seed)
-    best, best_loss, since = None, float("inf"), 0
+    stopper = EarlyStopping(cfg.patience, 1e-7)
     history = {"train_loss": [], "val_loss": []}
     bar = tqdm(range(cfg.epochs), desc="train any-room", unit="epoch", disable=not progress, leave=False)
     n = tr[0].shape[0]
@@ -205,8 +202,6 @@ def fit_anyroom(train_frames: Sequence, val_frames: Sequence, config: AnyRoomCon
             out, per = net.forward_all(x[b], tr[2][b])
             loss = ((out - hm[b]) ** 2).mean()
             if per is not None:
-                from .train import _person_loss
-
                 loss = loss + cfg.person_weight * _person_loss(per, off[b], grp[b], tr[2][b])
             opt.zero_grad()
             loss.backward()
@@ -218,26 +213,14 @@ def fit_anyroom(train_frames: Sequence, val_frames: Sequence, config: AnyRoomCon
         history["train_loss"].append(total / n)
         history["val_loss"].append(vl)
         bar.set_postfix(train=f"{total / n:.4f}", val=f"{vl:.4f}")
-        if vl < best_loss - 1e-7:
-            best, best_loss, since = copy.deepcopy(net.state_dict()), vl, 0
-        else:
-            since += 1
-            if since >= cfg.patience:
-                break
-    net.load_state_dict(best)
-    net.eval()
+        if stopper.step(net, vl):
+            break
+    stopper.restore(net)
     stride = fit_stride(train_frames, cfg.D)
     det = GroupDetector(net=net, grid=grid, normalizer=norm, D=cfg.D, stride=stride,
                         config={**asdict(cfg), "scene_centred": True}, history=history,
                         max_people=cfg.max_people)
-    tf = list(val_frames if tune_frames is None else tune_frames)
-    hms, props = det.predict_outputs(tf)
-    tuned = {}
-    for T in ("2/3", "1"):
-        det.decoders[T], info = tune(list(hms), det.to_canvas(tf), grid, stride, T=T,
-                                     proposals=None if props is None else det.to_canvas_points(tf, props))
-        tuned[T] = info["best_f1"]
-    det.decoder = det.decoders["2/3"]
+    tuned = tune_decoders(det, val_frames if tune_frames is None else tune_frames)
     det.history.update({"best_epoch": int(np.argmin(history["val_loss"])), "val_f1_tuned": tuned,
                         "seconds": time.time() - t0})
     return det

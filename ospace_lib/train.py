@@ -22,7 +22,8 @@ from .features import MAX_PEOPLE, Normalizer, encode_scenes
 from .model import OSpaceNet, RoomEncoder
 from .ospace import Grid, fit_stride, frame_heatmap, person_targets
 
-__all__ = ["TrainConfig", "example_weights", "flipped_examples", "fit", "train_cli", "set_seed"]
+__all__ = ["TrainConfig", "example_weights", "flipped_examples", "fit", "train_cli", "set_seed",
+           "EarlyStopping", "tune_decoders"]
 
 
 @dataclass
@@ -105,6 +106,43 @@ def _person_loss(per, off, grp, mask):
     return off_loss + (bce * m).sum() / m.sum().clamp(min=1)
 
 
+class EarlyStopping:
+    """Keep the weights of the epoch with the lowest validation loss; stop after ``patience``
+    epochs without an improvement of more than ``min_delta``."""
+
+    def __init__(self, patience: int, min_delta: float = 1e-6):
+        self.patience, self.min_delta = patience, min_delta
+        self.best, self.best_loss, self.since = None, float("inf"), 0
+
+    def step(self, net, val_loss: float) -> bool:
+        """Record one epoch; True when training should stop."""
+        if val_loss < self.best_loss - self.min_delta:
+            self.best, self.best_loss, self.since = copy.deepcopy(net.state_dict()), val_loss, 0
+            return False
+        self.since += 1
+        return self.since >= self.patience
+
+    def restore(self, net) -> None:
+        if self.best is not None:
+            net.load_state_dict(self.best)
+        net.eval()
+
+
+def tune_decoders(det: GroupDetector, frames: Sequence, use_T: str = "2/3") -> dict:
+    """Tune a decoder for each T on ``frames`` (validation), keep ``use_T``'s as the
+    detector's; returns the tuned F1 of each."""
+    frames = list(frames)
+    hms, props = det.predict_outputs(frames)
+    placed = det.to_canvas(frames)
+    props = None if props is None else det.to_canvas_points(frames, props)
+    tuned = {}
+    for T in ("2/3", "1"):
+        det.decoders[T], info = tune(list(hms), placed, det.grid, det.stride, T=T, proposals=props)
+        tuned[T] = info["best_f1"]
+    det.decoder = det.decoders[use_T]
+    return tuned
+
+
 def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, config: TrainConfig | None = None,
         progress: bool = True, source: str = "") -> GroupDetector:
     """Train on ``train_frames`` (flipped four ways), stop early on ``val_frames``, tune decoding.
@@ -153,7 +191,7 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
     # foreach: the update over all tensors at once; faster on the CPU than the default loop, same numbers
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)
     gen = torch.Generator().manual_seed(cfg.seed)
-    best, best_loss, since, history = None, float("inf"), 0, {"train_loss": [], "val_loss": []}
+    stopper, history = EarlyStopping(cfg.patience, 1e-6), {"train_loss": [], "val_loss": []}
     bar = tqdm(range(cfg.epochs), desc="train", unit="epoch", disable=not progress, leave=False)
     for epoch in bar:
         net.train()
@@ -176,27 +214,16 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
         history["train_loss"].append(total / len(perm))
         history["val_loss"].append(vl)
         bar.set_postfix(train=f"{total / len(perm):.4f}", val=f"{vl:.4f}")
-        if vl < best_loss - 1e-6:
-            best, best_loss, since = copy.deepcopy(net.state_dict()), vl, 0
-        else:
-            since += 1
-            if since >= cfg.patience:
-                break
-    if best is not None:
-        net.load_state_dict(best)
-    net.eval()
+        if stopper.step(net, vl):
+            break
+    stopper.restore(net)
 
     stride = fit_stride(train_frames, cfg.D)
     det = GroupDetector(net=net, grid=grid, normalizer=normalizer, room_encoder=room_enc,
                         room_vectors={fl: v for fl, v in zip(flips, room_vecs)}, D=cfg.D, stride=stride,
                         config=asdict(cfg), history=history, max_people=cfg.max_people)
     # Decoding tuned on validation for each threshold T; predictions use ``tune_T``'s.
-    val_hm, val_prop = det.predict_outputs(val_frames)
-    tuned_f1 = {}
-    for T in ("2/3", "1"):
-        det.decoders[T], info = tune(list(val_hm), list(val_frames), grid, stride, T=T, proposals=val_prop)
-        tuned_f1[T] = info["best_f1"]
-    det.decoder = det.decoders[cfg.tune_T]
+    tuned_f1 = tune_decoders(det, val_frames, cfg.tune_T)
     det.history.update({"best_epoch": int(np.argmin(history["val_loss"])), "val_f1_tuned": tuned_f1,
                         "seconds": time.time() - t0})
     return det
