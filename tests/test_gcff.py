@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 from ospace_lib.baselines.gcff import GCFF, MAX_EXACT_LABELS, _costs, _solve_exact, _solve_expansion, labels_to_groups
-from ospace_lib.datasets import DatasetError, Frame, find_dataset, load_dataset
+from ospace_lib.datasets import Frame
 from ospace_lib.metrics import score_both
+
+from conftest import _load_or_skip
 
 # Setti et al. 2015, original code, settings_gc.mat, all annotated frames:
 # (T=2/3 P, R, F1), (T=1 P, R, F1)
@@ -24,11 +26,7 @@ TOL = 0.01
 
 @functools.lru_cache(maxsize=None)
 def _dataset(name):
-    try:
-        find_dataset(name)
-    except DatasetError as e:
-        pytest.skip(f"dataset not available: {e}")
-    return load_dataset(name)
+    return _load_or_skip(name)
 
 
 @functools.lru_cache(maxsize=None)
