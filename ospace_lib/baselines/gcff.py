@@ -177,7 +177,7 @@ class GCFF:
     # ---------------------------------------------------------------------------------
     # prediction
 
-    def predict_frame(self, xy, yaw) -> np.ndarray:
+    def predict_frame(self, xy, yaw, *, validate: bool = True) -> np.ndarray:
         """Group labels for one frame.
 
         Parameters
@@ -186,6 +186,9 @@ class GCFF:
             Positions in metres.
         yaw : array-like of float, shape (P,)
             Orientations in radians.
+        validate : bool, default True
+            Check shapes and finiteness first; ``False`` only for float arrays (P, 2) and
+            (P,) already checked (a caller running many settings on one frame).
 
         Returns
         -------
@@ -199,15 +202,14 @@ class GCFF:
             If the shapes disagree or a value is not finite, or (``solver="exact"``)
             there are more than :data:`MAX_EXACT_LABELS` people.
         """
-        xy, yaw = _check_xy_yaw(xy, yaw)
-        seg = self._segment(xy, yaw)
-        if len(seg) == 0:
-            return seg
+        if validate:
+            xy, yaw = _check_xy_yaw(xy, yaw)
+        seg = self._segment(xy, yaw).tolist()
         # renumber in order of first appearance
-        _, first, inv = np.unique(seg, return_index=True, return_inverse=True)
-        rank = np.empty(len(first), dtype=np.int64)
-        rank[np.argsort(first, kind="stable")] = np.arange(len(first))
-        return rank[inv.reshape(-1)]
+        first = {}
+        for label in seg:
+            first.setdefault(label, len(first))
+        return np.array([first[label] for label in seg], dtype=np.int64)
 
     def predict_groups(self, frame) -> list[tuple[int, ...]]:
         """Detected groups (two or more people) of one :class:`~ospace_lib.datasets.Frame`.
@@ -255,27 +257,27 @@ class GCFF:
         stride = self.stride * _CM
         h = self.mdl * _CM**2
         prop = pos + stride * np.column_stack([np.cos(yaw), np.sin(yaw)])
-        seg = np.arange(P)
+        seg = list(range(P))
         centres = prop
         for _ in range(self.max_iter):
             cost = _costs(prop, pos, centres, h)
             if self.solver == "exact":
-                lab = _solve_exact(cost, h)
+                lab = _solve_exact(cost, h).tolist()
             else:
-                lab = _solve_expansion(cost, h, seg)
-            used, new = np.unique(lab, return_inverse=True)
-            new = new.reshape(-1)
-            changed = not np.array_equal(new, seg)
+                lab = _solve_expansion(cost, h, seg).tolist()
+            # relabel 0..k-1 in order of the old label numbers (the people are few: plain Python)
+            remap = {u: k for k, u in enumerate(sorted(set(lab)))}
+            new = [remap[u] for u in lab]
+            changed = new != seg
             seg = new
-            k = len(used)
-            counts = np.bincount(seg, minlength=k).astype(float)
-            centres = np.column_stack([
-                np.bincount(seg, weights=prop[:, 0], minlength=k),
-                np.bincount(seg, weights=prop[:, 1], minlength=k),
-            ]) / counts[:, None]
+            k = len(remap)
+            idx = np.asarray(seg)
+            centres = (np.stack([np.bincount(idx, weights=prop[:, 0], minlength=k),
+                                 np.bincount(idx, weights=prop[:, 1], minlength=k)], axis=1)
+                       / np.bincount(idx, minlength=k).astype(float)[:, None])
             if not changed:
                 break
-        return seg
+        return np.asarray(seg, dtype=np.int64)
 
 
 def _check_xy_yaw(xy, yaw):
@@ -307,13 +309,13 @@ def _costs(prop, pos, centres, h):
     pair = inside[:, :, None] & inside[:, None, :] & (n[:, :, None] > n[:, None, :])  # k farther than j
     if not pair.any():
         return cost
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = np.where(n[..., None] > 0, d / n[..., None], 0.0)
-        cos = np.einsum("lpk,lqk->lpq", u, u)  # (L, k, j)
-        hidden = pair & (cos > _VIS_COS)  # n_j > 0 here, since cos of a zero vector is 0
-        if not hidden.any():
-            return cost
-        expo = np.where(hidden, cos * (n[:, :, None] / np.where(n > 0, n, 1.0)[:, None, :]), 0.0)
+    safe = np.where(n > 0, n, 1.0)  # n = 0 only where d is the zero vector, so u is 0 there
+    u = d / safe[..., None]
+    cos = np.einsum("lpk,lqk->lpq", u, u)  # (L, k, j)
+    hidden = pair & (cos > _VIS_COS)  # n_j > 0 here, since cos of a zero vector is 0
+    if not hidden.any():
+        return cost
+    expo = np.where(hidden, cos * (n[:, :, None] / safe[:, None, :]), 0.0)
     expo = np.minimum(expo, _VIS_MAX_EXPONENT)
     pen = np.where(hidden, _VIS_BASE ** expo, 0.0).sum(axis=2)  # (L, P): sum over occluders j
     return cost + pen.T
@@ -326,7 +328,7 @@ def _solve_expansion(cost, h, init):
     Each move is solved exactly, label by label (see the module docstring).
     """
     P, L = cost.shape
-    C = cost.tolist()
+    CT = cost.T.tolist()  # CT[l][i]: person i's cost under label l
     lab = [int(x) for x in init]
     members = [[] for _ in range(L)]
     for i, l in enumerate(lab):
@@ -335,17 +337,18 @@ def _solve_expansion(cost, h, init):
     for _ in range(_MAX_CYCLES):
         moved = False
         for a in range(L):
-            Ca = [C[i][a] for i in range(P)]
+            Ca = CT[a]
             total = 0.0 if members[a] else h
             switch = []
             for l in range(L):
                 mem = members[l]
                 if l == a or not mem:
                     continue
-                deltas = [Ca[i] - C[i][l] for i in mem]
+                Cl = CT[l]
+                deltas = [Ca[i] - Cl[i] for i in mem]
                 all_in = sum(deltas) - h  # the whole label moves to alpha, its cost saved
                 neg = [i for i, dl in zip(mem, deltas) if dl < 0]
-                some_in = sum(dl for dl in deltas if dl < 0)
+                some_in = sum([dl for dl in deltas if dl < 0])
                 if len(neg) == len(mem):  # at least one member must stay: the one losing least
                     k = max(range(len(mem)), key=lambda t: deltas[t])
                     some_in -= deltas[k]
