@@ -24,6 +24,7 @@ import numpy as np
 __all__ = [
     "DatasetError",
     "Frame",
+    "check_positions",
     "Dataset",
     "KNOWN_DATASETS",
     "load_dataset",
@@ -55,6 +56,18 @@ def wrap_angle(a):
     a = np.asarray(a, dtype=float)
     w = np.mod(a + np.pi, 2 * np.pi) - np.pi  # [-pi, pi)
     return np.where(w <= -np.pi, w + 2 * np.pi, w)
+
+
+def check_positions(xy, yaw) -> tuple[np.ndarray, np.ndarray]:
+    """One frame's positions (P, 2) in metres and orientations (P,) in radians as float
+    arrays; a ValueError if their lengths differ or a value is not finite."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    yaw = np.asarray(yaw, dtype=float).reshape(-1)
+    if len(xy) != len(yaw):
+        raise ValueError(f"{len(xy)} positions but {len(yaw)} orientations")
+    if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(yaw))):
+        raise ValueError("positions and orientations must be finite")
+    return xy, yaw
 
 
 @dataclass(frozen=True, eq=False)
