@@ -5,7 +5,7 @@ Targets (issue: the paper's pipeline): training with the command line's defaults
 batch and 10 ms for one frame. Exits non-zero when a target is missed.
 
     python benchmarks/bench_model.py [--model CKPT]   # --model: skip training, time that checkpoint
-    python benchmarks/bench_model.py --pretrained     # the committed any-room detector: one frame <= 5 ms
+    python benchmarks/bench_model.py --pretrained     # the committed any-room heatmap detector: one frame <= 5 ms
 """
 
 import argparse
@@ -34,7 +34,7 @@ def main():
     print(f"torch threads: {torch.get_num_threads()}")
     single_target = 10.0
     if args.pretrained:
-        det = GroupDetector.pretrained()
+        det = GroupDetector.pretrained(kind="heatmap")
         single_target = 5.0
     elif args.model:
         det = GroupDetector.load(args.model)

@@ -1,4 +1,4 @@
-"""Command line: ``python -m ospace_lib {fetch,predict,score,train,reproduce} ...``.
+"""Command line: ``python -m ospace_lib {fetch,predict,score,train,pretrain,reproduce} ...``.
 
 Every error a user can cause (unknown dataset, unreadable file, frames missing from a
 prediction file) ends the program with status 2 and one line on stderr.
@@ -49,8 +49,15 @@ def cmd_predict(args):
             raise CliError("--method model needs --model CKPT")
         from .detector import GroupDetector
 
+        from .affinity import AffinityDetector
+
         det = GroupDetector.load(args.model)
-        groups = det.predict_frames(ds.frames, room_extent=ds.extent)
+        if isinstance(det, AffinityDetector):  # pair affinities: no room, no grid
+            groups = det.predict_frames(ds.frames, T=args.tuned_for)
+        else:
+            if args.tuned_for:
+                det.use_decoder(args.tuned_for)
+            groups = det.predict_frames(ds.frames, room_extent=ds.extent)
     else:  # argparse restricts choices
         raise CliError(f"unknown method {args.method!r}")
     write_predictions(args.out, ds.frames, groups)
@@ -75,6 +82,13 @@ def cmd_train(args):
     train_cli(args)
 
 
+def cmd_pretrain(args):
+    from .beyond import build_pretrained
+
+    path = build_pretrained(Path(args.out))
+    print(f"wrote {path}", file=sys.stderr)
+
+
 def cmd_reproduce(args):
     from .reproduce import reproduce
 
@@ -95,7 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--out", required=True, help="output .jsonl file")
     pr.add_argument("--stride", type=float, help="GCFF stride in metres (default: the dataset's own)")
     pr.add_argument("--mdl", type=float, help="GCFF label cost in square metres (default: the dataset's own)")
-    pr.add_argument("--model", help="checkpoint for --method model")
+    pr.add_argument("--model", help="checkpoint for --method model (heatmap or pair-affinity detector)")
+    pr.add_argument("--tuned-for", choices=["2/3", "1"], default=None,
+                    help="--method model: decode with the settings tuned for F1 at this T (default: the checkpoint's)")
     pr.add_argument("--angle", choices=["head", "body"], default="head", help="SALSA: which orientation")
     pr.set_defaults(func=cmd_predict)
 
@@ -116,6 +132,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--tune-T", default="2/3", choices=["2/3", "1"], help="tune decoding for F1 at this T")
     t.add_argument("--epochs", type=int, default=None, help="maximum epochs (default: the library's)")
     t.set_defaults(func=cmd_train)
+
+    pt = sub.add_parser("pretrain", help="rebuild the committed pair-affinity detector (under a minute)")
+    pt.add_argument("--out", default=str(Path(__file__).parent / "pretrained" / "affinity.pkl"))
+    pt.set_defaults(func=cmd_pretrain)
 
     r = sub.add_parser("reproduce", help="run every experiment and write reports/")
     r.add_argument("--out", default="reports/")

@@ -163,14 +163,9 @@ class GroupDetector:
         0..P-1, two or more each), ``centres`` (G, 2) o-space centres in metres, one per
         group, and ``heatmap`` (ny, nx).
         """
-        from .datasets import Frame
+        from .datasets import Frame, check_positions
 
-        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-        yaw = np.asarray(yaw, dtype=float).reshape(-1)
-        if len(xy) != len(yaw):
-            raise ValueError(f"{len(xy)} positions but {len(yaw)} orientations")
-        if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(yaw))):
-            raise ValueError("positions and orientations must be finite")
+        xy, yaw = check_positions(xy, yaw)
         f = Frame(timestamp=0, ids=np.arange(len(xy)), xy=xy, yaw=yaw)
         hms, props = self.predict_outputs([f], room)
         hm = hms[0]
@@ -209,21 +204,42 @@ class GroupDetector:
         return path
 
     @classmethod
-    def pretrained(cls) -> "GroupDetector":
-        """The committed detector for rooms of any size (:mod:`ospace_lib.anyroom`), trained on
-        the training parts of Cocktail Party, Coffee Break and SALSA. ``make reproduce``
-        rebuilds it (``ospace_lib/pretrained/anyroom.pt``)."""
-        path = Path(__file__).parent / "pretrained" / "anyroom.pt"
+    def pretrained(cls, kind: str = "affinity"):
+        """A committed detector, trained on the training parts of Cocktail Party, Coffee
+        Break and SALSA; ``make reproduce`` rebuilds both.
+
+        Parameters
+        ----------
+        kind : {"affinity", "heatmap"}
+            ``"affinity"`` (default): the detector put forward, learned pair affinities
+            (:class:`ospace_lib.affinity.AffinityDetector`, ``pretrained/affinity.pkl``;
+            also ``python -m ospace_lib pretrain``). ``"heatmap"``: the scene-centred
+            o-space heatmap for rooms of any size (:mod:`ospace_lib.anyroom`,
+            ``pretrained/anyroom.pt``).
+        """
+        files = {"affinity": "affinity.pkl", "heatmap": "anyroom.pt"}
+        if kind not in files:
+            raise ValueError(f"kind must be one of {sorted(files)}, got {kind!r}")
+        path = Path(__file__).parent / "pretrained" / files[kind]
         if not path.is_file():
             raise FileNotFoundError(f"{path.name}: no pretrained checkpoint in this installation; run `make reproduce`")
         return cls.load(path)
 
     @classmethod
     def load(cls, path) -> "GroupDetector":
-        """Load a checkpoint written by :meth:`save` (clear ValueError if it is not one)."""
+        """Load a checkpoint written by :meth:`save` (clear ValueError if it is not one).
+
+        A checkpoint of :class:`ospace_lib.affinity.AffinityDetector` (the pair-affinity
+        detector ``make reproduce`` puts forward) loads too and is returned as that class,
+        which answers :meth:`predict` with the same contract.
+        """
+        from .affinity import AffinityDetector, read_checkpoint
+
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"{path}: checkpoint not found")
+        if read_checkpoint(path) is not None:
+            return AffinityDetector.load(path)
         try:
             s = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as e:

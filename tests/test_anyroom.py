@@ -76,7 +76,7 @@ def test_any_room_handles_a_crowd_and_refuses_too_many(small_anyroom, load_named
 
 def test_committed_pretrained_detector(cocktail):
     try:
-        det = GroupDetector.pretrained()
+        det = GroupDetector.pretrained(kind="heatmap")
     except FileNotFoundError:
         pytest.skip("no committed checkpoint")
     assert det.scene_centred

@@ -1,0 +1,50 @@
+"""Latency of the committed pair-affinity detector for robots (one frame at a time).
+
+Target (issue: beyond the paper): ``GroupDetector.load(path).predict(xy, yaw)`` at most
+5 ms for one frame on the CPU. Timed on every frame of Cocktail Party (6 people) and, for
+a crowd, SALSA (18 people, reported). Exits non-zero when the target is missed.
+
+    python benchmarks/bench_affinity.py [--model CKPT]   # default: the committed checkpoint
+"""
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+
+def _time_frames(det, frames):
+    det.predict(frames[0].xy, frames[0].yaw)  # warm up
+    ms = []
+    for f in frames:
+        t = time.perf_counter()
+        det.predict(f.xy, f.yaw)
+        ms.append((time.perf_counter() - t) * 1e3)
+    return statistics.median(ms), sorted(ms)[int(0.9 * len(ms))]
+
+
+def main():
+    import ospace_lib
+    from ospace_lib import GroupDetector, load_dataset
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--model", default=str(Path(ospace_lib.__file__).parent / "pretrained" / "affinity.pkl"))
+    args = ap.parse_args()
+    det = GroupDetector.load(args.model)
+    print(f"model: {args.model} ({type(det).__name__})")
+    cp = load_dataset("CocktailParty")
+    med, p90 = _time_frames(det, cp.frames)
+    print(f"Cocktail Party, one frame at a time ({len(cp.frames)} frames, 6 people): "
+          f"median {med:.2f} ms, p90 {p90:.2f} ms (target <= 5 ms)")
+    ok = med <= 5.0
+    salsa = load_dataset("SALSA")
+    smed, sp90 = _time_frames(det, salsa.frames[::10])
+    print(f"SALSA, one frame at a time ({len(salsa.frames[::10])} frames, 18 people): "
+          f"median {smed:.2f} ms, p90 {sp90:.2f} ms (reported, no target)")
+    print("OK" if ok else "TARGET MISSED")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,471 @@
+"""Groups from learned pairwise affinities: who stands in the same o-space as whom.
+
+The paper's detector finds o-space centres first and assigns people to them afterwards;
+on Cocktail Party the assignment, not the heatmap, limits exact-group (T=1) F1. This
+module learns the assignment directly, as DANTE does: a classifier scores every pair of
+people in a frame ("same group?"), and groups are the clusters of high affinity
+(average linkage, cut at a threshold tuned on validation frames for each T).
+
+A pair is described by quantities that do not change when the floor is moved, rotated
+or scaled to another room: distance, where each person looks relative to the other, the
+distance of their o-space proposals at several strides, neighbour ranks, and whether
+GCFF (:mod:`ospace_lib.baselines.gcff`) puts the two together for a grid of its
+parameters (the graph cut sees the whole frame, so this is each pair's context). So one
+model serves rooms of any size without a canvas or grid.
+
+The classifier is scikit-learn's gradient-boosted trees
+(:class:`~sklearn.ensemble.HistGradientBoostingClassifier`), seeded.
+"""
+
+from __future__ import annotations
+
+import functools
+import io
+import pickle
+import sys
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .baselines.gcff import GCFF
+from .datasets import check_positions
+from .groups import labels_to_groups
+from .metrics import score_both
+
+__all__ = ["pair_features", "pair_targets", "average_link", "AffinityDetector", "FeatureCache", "FEATURES",
+           "GCFF_GRID", "CHECKPOINT_KIND"]
+
+#: GCFF parameters (stride m, mdl m²) whose co-membership is a pair feature.
+GCFF_GRID = tuple((s, m) for s in (0.5, 0.7, 0.9) for m in (1.0, 3.0, 6.0))
+#: Strides (m) at which the distance of two people's o-space proposals is a feature.
+PROPOSAL_STRIDES = (0.5, 0.7, 0.9)
+FEATURES = (("distance", "facing_sum", "facing_product", "side_sum", "relative_orientation",
+             "facing_min", "facing_max")
+            + tuple(f"proposal_gap_{s}" for s in PROPOSAL_STRIDES)
+            + ("rank_min", "rank_max", "n_people", "distance_over_nearest")
+            + tuple(f"gcff_{s}_{m}" for s, m in GCFF_GRID))
+CHECKPOINT_KIND = "ospace-affinity"
+CHECKPOINT_VERSION = 1
+THRESHOLDS = tuple(np.round(np.arange(0.1, 0.91, 0.05), 2))
+
+
+@functools.lru_cache(maxsize=16)
+def _gcff_models(grid: tuple, max_iter: int) -> tuple:
+    """GCFF detectors for a grid of settings (immutable, so built once)."""
+    return tuple(GCFF(stride=s, mdl=m, max_iter=max_iter) for s, m in grid)
+
+
+def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Features of every pair of people in one frame.
+
+    Parameters
+    ----------
+    xy : array (P, 2)
+        Positions in metres.
+    yaw : array (P,)
+        Orientations in radians.
+    gcff_grid : sequence of (stride, mdl)
+        GCFF settings whose co-membership indicators are appended (see :data:`FEATURES`).
+    gcff_iter : int, default 10
+        GCFF's ``max_iter`` for them (assignment solves, each followed by moving the centres).
+
+    Returns
+    -------
+    X : ndarray (P*(P-1)/2, F)
+    i, j : ndarray of int
+        The pair of each row (``i < j``).
+    """
+    xy, yaw = check_positions(xy, yaw)
+    P = len(xy)
+    i, j = np.triu_indices(P, 1)
+    if len(i) == 0:
+        return np.zeros((0, len(FEATURES) - len(GCFF_GRID) + len(gcff_grid))), i, j
+    d = xy[j] - xy[i]
+    dist = np.linalg.norm(d, axis=1) + 1e-9
+    bearing = np.arctan2(d[:, 1], d[:, 0])
+    ci = np.cos(bearing - yaw[i])            # 1: i looks straight at j
+    cj = np.cos(bearing + np.pi - yaw[j])    # 1: j looks straight at i
+    si = np.abs(np.sin(bearing - yaw[i]))
+    sj = np.abs(np.sin(bearing + np.pi - yaw[j]))
+    f = [dist, ci + cj, ci * cj, si + sj, np.cos(yaw[j] - yaw[i]), np.minimum(ci, cj), np.maximum(ci, cj)]
+    heading = np.c_[np.cos(yaw), np.sin(yaw)]
+    for s in PROPOSAL_STRIDES:
+        f.append(np.linalg.norm((xy[i] + s * heading[i]) - (xy[j] + s * heading[j]), axis=1))
+    D = np.linalg.norm(xy[:, None] - xy[None], axis=2)
+    np.fill_diagonal(D, np.inf)
+    rank = np.argsort(np.argsort(D, axis=1, kind="stable"), axis=1, kind="stable")
+    nearest = D.min(axis=1)
+    f += [np.minimum(rank[i, j], rank[j, i]), np.maximum(rank[i, j], rank[j, i]), np.full(len(i), P),
+          dist / (np.minimum(nearest[i], nearest[j]) + 1e-6)]
+    for g in _gcff_models(tuple(gcff_grid), gcff_iter):
+        lab = g.predict_frame(xy, yaw, validate=False)
+        f.append((lab[i] == lab[j]).astype(float))
+    return np.stack(f, axis=1).astype(float), i, j
+
+
+def pair_targets(frame) -> np.ndarray:
+    """1 for each pair (in :func:`pair_features` order) in the same true group of two or more."""
+    lab = frame.group_labels()
+    i, j = np.triu_indices(frame.n_people, 1)
+    return ((lab[i] == lab[j]) & (lab[i] >= 0)).astype(int)
+
+
+def average_link(n: int, prob, threshold: float) -> np.ndarray:
+    """Cluster ``n`` people by average linkage of pairwise probabilities.
+
+    Repeatedly merges the two clusters whose mean pairwise probability is highest, while
+    it exceeds ``threshold``.
+
+    Parameters
+    ----------
+    n : int
+    prob : array (n*(n-1)/2,)
+        Pair probabilities in :func:`numpy.triu_indices` order.
+    threshold : float
+
+    Returns
+    -------
+    ndarray of int (n,)
+        Cluster labels ``0..k-1`` in order of first appearance.
+    """
+    prob = np.asarray(prob, dtype=float).reshape(-1)
+    if len(prob) != n * (n - 1) // 2:
+        raise ValueError(f"{n} people need {n * (n - 1) // 2} pair probabilities, got {len(prob)}")
+    # plain Python: frames hold a few dozen people at most, and numpy's per-call cost
+    # would dominate. S[a][b]: the sum of pair probabilities between clusters a and b.
+    S = [[0.0] * n for _ in range(n)]
+    k = 0
+    for a in range(n):
+        for b in range(a + 1, n):
+            S[a][b] = S[b][a] = float(prob[k])
+            k += 1
+    size = [1] * n
+    alive = list(range(n))
+    owner = list(range(n))
+    while len(alive) > 1:
+        best, pair = -np.inf, None
+        for x, a in enumerate(alive):      # the first best pair in (a, b) order wins ties
+            Sa, na = S[a], size[a]
+            for b in alive[x + 1:]:
+                v = Sa[b] / (na * size[b])
+                if v > best:
+                    best, pair = v, (a, b)
+        if best <= threshold:
+            break
+        a, b = pair
+        for c in alive:
+            S[a][c] += S[b][c]
+        for c in alive:
+            S[c][a] = S[a][c]
+        S[a][a] = 0.0
+        size[a] += size[b]
+        alive.remove(b)
+        owner = [a if o == b else o for o in owner]
+    first = {}
+    for o in owner:
+        first.setdefault(o, len(first))
+    return np.array([first[o] for o in owner], dtype=int)
+
+
+class _Forest:
+    """The trees of a fitted binary :class:`~sklearn.ensemble.HistGradientBoostingClassifier`
+    in flat arrays, evaluated with numpy: the same probabilities (to rounding), without
+    the per-call thread-pool overhead that dominates a frame of a few dozen pairs.
+
+    Every node of every tree gets one global index; a leaf points to itself on both sides
+    (with an infinite threshold), so all trees descend together, one level a step.
+    """
+
+    def __init__(self, clf):
+        trees = [it[0] for it in clf._predictors]
+        if getattr(clf, "n_trees_per_iteration_", 1) != 1 or any(t.nodes["is_categorical"].any() for t in trees):
+            raise ValueError("only binary classifiers on numeric features can be compiled")
+        feature, threshold, left, right, value, roots = [], [], [], [], [], []
+        base = 0
+        for t in trees:
+            nd = t.nodes
+            leaf = nd["is_leaf"].astype(bool)
+            own = np.arange(len(nd)) + base
+            roots.append(base)
+            feature.append(np.where(leaf, 0, nd["feature_idx"]))
+            threshold.append(np.where(leaf, np.inf, nd["num_threshold"]))
+            left.append(np.where(leaf, own, nd["left"].astype(np.intp) + base))
+            right.append(np.where(leaf, own, nd["right"].astype(np.intp) + base))
+            value.append(np.where(leaf, nd["value"], 0.0))
+            base += len(nd)
+        self.feature = np.concatenate(feature).astype(np.intp)
+        self.threshold = np.concatenate(threshold)
+        self.left = np.concatenate(left).astype(np.intp)
+        self.right = np.concatenate(right).astype(np.intp)
+        self.value = np.concatenate(value)
+        self.roots = np.asarray(roots, dtype=np.intp)
+        self.depth = int(max(t.nodes["depth"].max() for t in trees))
+        self.baseline = float(np.asarray(clf._baseline_prediction).reshape(-1)[0])
+
+    def predict_proba1(self, X) -> np.ndarray:
+        X = np.ascontiguousarray(X, dtype=float)
+        if not np.all(np.isfinite(X)):
+            raise ValueError("pair features must be finite")
+        n, F = X.shape
+        flat = X.reshape(-1)
+        offset = (np.arange(n) * F)[:, None]
+        node = np.broadcast_to(self.roots, (n, len(self.roots))).copy()
+        for _ in range(self.depth):
+            go_right = flat[offset + self.feature[node]] > self.threshold[node]
+            node = np.where(go_right, self.right[node], self.left[node])
+        raw = self.baseline + self.value[node].sum(axis=1)
+        return 1.0 / (1.0 + np.exp(-raw))
+
+
+class FeatureCache:
+    """Pair features of frames, computed once (GCFF runs are the costly part).
+
+    Pass one to :meth:`AffinityDetector.fit`, :meth:`~AffinityDetector.tune` and
+    :meth:`~AffinityDetector.frame_probabilities` when several detectors see the same
+    frames; frames are keyed by identity, so keep the frames alive while it is in use.
+    """
+
+    def __init__(self):
+        self._store = {}
+
+    def __len__(self):
+        return len(self._store)
+
+    def features(self, frame, gcff_grid, gcff_iter: int = 10) -> np.ndarray:
+        key = (id(frame), tuple(gcff_grid), gcff_iter)
+        hit = self._store.get(key)
+        if hit is None or hit[0] is not frame:
+            hit = (frame, pair_features(frame.xy, frame.yaw, gcff_grid, gcff_iter)[0])
+            self._store[key] = hit
+        return hit[1]
+
+
+class AffinityDetector:
+    """A group detector that learns which pairs of people share an o-space.
+
+    Parameters
+    ----------
+    max_iter : int, default 200
+        Boosting rounds of the pair classifier.
+    learning_rate : float, default 0.1
+    stride : float, default 0.7
+        Metres in front of each person where their o-space proposal lies; a group's
+        reported centre is the mean of its members' proposals.
+    gcff_grid : sequence of (stride, mdl), default :data:`GCFF_GRID`
+        GCFF settings whose co-memberships are pair features.
+    gcff_iter : int, default 10
+        GCFF's ``max_iter`` for those features.
+    seed : int, default 0
+
+    Attributes
+    ----------
+    thresholds_ : dict
+        The cut of the average-linkage tree for each T (``"2/3"``, ``"1"``), tuned on
+        validation frames by :meth:`fit`; 0.5 when no validation frames were given.
+    T : str
+        Which threshold :meth:`predict` and friends use (default ``"2/3"``).
+    """
+
+    def __init__(self, max_iter: int = 200, learning_rate: float = 0.1, stride: float = 0.7,
+                 gcff_grid=GCFF_GRID, gcff_iter: int = 10, seed: int = 0):
+        self.max_iter = int(max_iter)
+        self.learning_rate = float(learning_rate)
+        self.stride = float(stride)
+        self.gcff_grid = tuple((float(s), float(m)) for s, m in gcff_grid)
+        self.gcff_iter = int(gcff_iter)
+        self.seed = int(seed)
+        self.classifier_ = None
+        self._forest = None
+        self.thresholds_ = {"2/3": 0.5, "1": 0.5}
+        self.T = "2/3"
+        self.history = {}
+
+    def __repr__(self):
+        return (f"AffinityDetector(max_iter={self.max_iter}, learning_rate={self.learning_rate}, "
+                f"stride={self.stride}, seed={self.seed}, thresholds={self.thresholds_})")
+
+    # ------------------------------------------------------------------ training
+    def fit(self, frames: Sequence, val_frames: Sequence = (), progress: bool = False,
+            cache: FeatureCache | None = None) -> "AffinityDetector":
+        """Train the pair classifier on annotated ``frames``; tune the cut on ``val_frames``."""
+        from sklearn.ensemble import HistGradientBoostingClassifier
+
+        frames = [f for f in frames if f.n_people >= 2]
+        for f in frames:
+            if not f.annotated:
+                raise ValueError(f"frame {f.timestamp!r} has no annotated groups: cannot train on it")
+        if not frames:
+            raise ValueError("no annotated frames with two or more people to train on")
+        X = np.vstack([self._features(f, cache) for f in frames])
+        y = np.concatenate([pair_targets(f) for f in frames])
+        if len(np.unique(y)) < 2:
+            raise ValueError("the training frames need pairs both in and out of groups")
+        self.classifier_ = HistGradientBoostingClassifier(
+            max_iter=self.max_iter, learning_rate=self.learning_rate, random_state=self.seed).fit(X, y)
+        self._forest = _Forest(self.classifier_)
+        self.history = {"train_frames": len(frames), "train_pairs": int(len(y)), "positive_pairs": int(y.sum())}
+        if progress:
+            print(f"affinity: {len(y)} pairs from {len(frames)} frames", file=sys.stderr, flush=True)
+        if len(val_frames):
+            self.tune(val_frames, cache)
+        return self
+
+    def tune(self, frames: Sequence, cache: FeatureCache | None = None) -> dict:
+        """Choose each T's threshold by F1 on annotated ``frames``; returns ``{T: {thr: F1}}``."""
+        frames = list(frames)
+        truth = [f.groups for f in frames]
+        probs = self.frame_probabilities(frames, cache)
+        table = {"2/3": {}, "1": {}}
+        for thr in THRESHOLDS:
+            pred = [labels_to_groups(f.ids, average_link(f.n_people, p, thr)) for f, p in zip(frames, probs)]
+            s = score_both(truth, pred)
+            for T in table:
+                table[T][float(thr)] = s[f"T={T}"].f1
+        for T, sc in table.items():
+            # the best F1; ties go to the threshold nearest 0.5
+            self.thresholds_[T] = max(sc, key=lambda t: (round(sc[t], 9), -abs(t - 0.5)))
+        self.history["tuning"] = {T: {str(k): round(v, 4) for k, v in sc.items()} for T, sc in table.items()}
+        return table
+
+    # ------------------------------------------------------------------ prediction
+    def _features(self, frame, cache=None):
+        if cache is not None:
+            return cache.features(frame, self.gcff_grid, self.gcff_iter)
+        return pair_features(frame.xy, frame.yaw, self.gcff_grid, self.gcff_iter)[0]
+
+    def _fitted(self):
+        if self._forest is None:
+            raise RuntimeError("this AffinityDetector is not fitted yet: call fit() or load a checkpoint")
+
+    def pair_probabilities(self, xy, yaw) -> np.ndarray:
+        """Probability that each pair (``numpy.triu_indices`` order) shares a group."""
+        self._fitted()
+        X, _, _ = pair_features(xy, yaw, self.gcff_grid, self.gcff_iter)
+        return self._forest.predict_proba1(X) if len(X) else np.zeros(0)
+
+    def frame_probabilities(self, frames: Sequence, cache: FeatureCache | None = None) -> list:
+        """:meth:`pair_probabilities` of each frame."""
+        self._fitted()
+        out = []
+        for f in frames:
+            X = self._features(f, cache)
+            out.append(self._forest.predict_proba1(X) if len(X) else np.zeros(0))
+        return out
+
+    def use_threshold(self, T: str) -> "AffinityDetector":
+        """Use the threshold tuned for ``T`` ("2/3" or "1") from now on; returns self."""
+        if T not in self.thresholds_:
+            raise ValueError(f"no threshold for T={T!r}; have {sorted(self.thresholds_)}")
+        self.T = T
+        return self
+
+    def predict_labels(self, xy, yaw, T: str | None = None) -> np.ndarray:
+        """Cluster labels (P,) of one frame; people alone have a label of their own."""
+        xy, yaw = check_positions(xy, yaw)
+        thr = self.thresholds_[T or self.T]
+        return average_link(len(xy), self.pair_probabilities(xy, yaw), thr)
+
+    def predict_groups(self, frame, T: str | None = None) -> list[tuple[int, ...]]:
+        """Detected groups (two or more people, as tuples of ids) of one frame."""
+        return labels_to_groups(frame.ids, self.predict_labels(frame.xy, frame.yaw, T))
+
+    def predict_frames(self, frames: Sequence, T: str | None = None, probabilities: Sequence | None = None) -> list:
+        """Detected groups of each frame (a :class:`~ospace_lib.Dataset` or a sequence of frames).
+
+        ``probabilities`` (from :meth:`frame_probabilities`) saves recomputing them when
+        the same frames are cut for both T.
+        """
+        if hasattr(frames, "frames"):
+            frames = frames.frames
+        frames = list(frames)
+        if probabilities is None:
+            probabilities = self.frame_probabilities(frames)
+        thr = self.thresholds_[T or self.T]
+        return [labels_to_groups(f.ids, average_link(f.n_people, p, thr)) for f, p in zip(frames, probabilities)]
+
+    def predict(self, xy, yaw, room=None) -> dict:
+        """Groups in one frame, the same contract as :meth:`ospace_lib.GroupDetector.predict`.
+
+        Parameters
+        ----------
+        xy : array (P, 2)
+            Floor positions in metres, in any floor frame (only relative positions count).
+        yaw : array (P,)
+            Orientations in radians.
+        room : ignored
+            Accepted for the common interface; pair affinities use no room map.
+
+        Returns
+        -------
+        dict with ``labels`` (P,) ints (-1 alone), ``groups`` (lists of person indices
+        0..P-1, two or more each) and ``centres`` (G, 2): the mean of each group's
+        members' o-space proposals, ``stride`` metres in front of them.
+        """
+        xy, yaw = check_positions(xy, yaw)
+        raw = self.predict_labels(xy, yaw)
+        groups = [list(g) for g in labels_to_groups(np.arange(len(xy)), raw)]
+        labels = np.full(len(xy), -1, dtype=int)
+        prop = xy + self.stride * np.c_[np.cos(yaw), np.sin(yaw)]
+        centres = np.zeros((len(groups), 2))
+        for k, g in enumerate(groups):
+            labels[g] = k
+            centres[k] = prop[g].mean(axis=0)
+        return {"labels": labels, "groups": groups, "centres": centres}
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path) -> Path:
+        """Write a checkpoint (a pickle: load only checkpoints you trust)."""
+        import sklearn
+
+        self._fitted()
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        state = {"kind": CHECKPOINT_KIND, "version": CHECKPOINT_VERSION, "sklearn": sklearn.__version__,
+                 "params": {"max_iter": self.max_iter, "learning_rate": self.learning_rate,
+                            "stride": self.stride, "gcff_grid": [list(g) for g in self.gcff_grid],
+                            "gcff_iter": self.gcff_iter,
+                            "seed": self.seed},
+                 "thresholds": dict(self.thresholds_), "history": self.history,
+                 "classifier": self.classifier_}
+        path.write_bytes(pickle.dumps(state, protocol=4))
+        return path
+
+    @classmethod
+    def load(cls, path) -> "AffinityDetector":
+        """Read a checkpoint written by :meth:`save` (a clear ValueError if it is not one)."""
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: checkpoint not found")
+        state = read_checkpoint(path)
+        if state is None:
+            raise ValueError(f"{path}: not an ospace affinity checkpoint of version {CHECKPOINT_VERSION}")
+        det = cls(**state["params"])
+        det.classifier_ = state["classifier"]
+        det._forest = _Forest(det.classifier_)
+        det.thresholds_ = dict(state["thresholds"])
+        det.history = state["history"]
+        return det
+
+    @classmethod
+    def pretrained(cls) -> "AffinityDetector":
+        """The committed detector, trained on the training parts of Cocktail Party, Coffee
+        Break and SALSA; ``make reproduce`` rebuilds it (``ospace_lib/pretrained/affinity.pkl``)."""
+        path = Path(__file__).parent / "pretrained" / "affinity.pkl"
+        if not path.is_file():
+            raise FileNotFoundError(f"{path.name}: no pretrained checkpoint in this installation; run `make reproduce`")
+        return cls.load(path)
+
+
+def read_checkpoint(path: Path):
+    """The state dict of an affinity checkpoint, or None if ``path`` is not one."""
+    data = Path(path).read_bytes()
+    if not data.startswith(b"\x80"):
+        return None
+    try:
+        state = pickle.load(io.BytesIO(data))
+    except Exception:
+        return None
+    if not isinstance(state, dict) or state.get("kind") != CHECKPOINT_KIND or state.get("version") != CHECKPOINT_VERSION:
+        return None
+    return state

@@ -1,0 +1,145 @@
+import numpy as np
+import pytest
+
+from ospace_lib import GroupDetector
+from ospace_lib.affinity import FEATURES, AffinityDetector, average_link, pair_features, pair_targets
+from ospace_lib.datasets import seq_split
+from ospace_lib.metrics import f1_at
+
+
+def test_pair_features_do_not_depend_on_where_the_room_is(cocktail, rng):
+    f = cocktail.frames[40]
+    X, i, j = pair_features(f.xy, f.yaw)
+    assert X.shape == (f.n_people * (f.n_people - 1) // 2, len(FEATURES))
+    assert np.array_equal(i, np.triu_indices(f.n_people, 1)[0])
+    a = 1.1
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    X2, _, _ = pair_features(f.xy @ R.T + [40.0, -7.0], f.yaw + a)
+    assert np.allclose(X, X2, atol=1e-6)
+
+
+def test_pair_targets_follow_the_annotated_groups(cocktail):
+    f = next(f for f in cocktail.frames if len(f.conversational_groups) >= 2)
+    y = pair_targets(f)
+    lab = f.group_labels()
+    i, j = np.triu_indices(f.n_people, 1)
+    pos = {int(p): k for k, p in enumerate(f.ids)}
+    expected = sum(len([m for m in g if m in pos]) * (len([m for m in g if m in pos]) - 1) // 2
+                   for g in f.conversational_groups)
+    assert y.sum() == expected
+    assert all(lab[a] == lab[b] for a, b in zip(i[y == 1], j[y == 1]))
+
+
+def test_average_link_cuts_at_the_threshold():
+    # people 0,1,2 together, 3,4 together, 5 alone
+    P = np.full((6, 6), 0.05)
+    for g in ([0, 1, 2], [3, 4]):
+        P[np.ix_(g, g)] = 0.9
+    prob = P[np.triu_indices(6, 1)]
+    lab = average_link(6, prob, 0.5)
+    assert lab.tolist() == [0, 0, 0, 1, 1, 2]
+    assert average_link(6, prob, 0.95).tolist() == list(range(6))
+    assert set(average_link(6, prob, 0.01).tolist()) == {0}
+    with pytest.raises(ValueError, match="6 people need 15"):
+        average_link(6, prob[:-1], 0.5)
+
+
+@pytest.fixture(scope="module")
+def small_affinity(cocktail):
+    s = seq_split(len(cocktail))
+    return AffinityDetector(max_iter=60).fit(cocktail.frames[s["train"]], cocktail.frames[s["val"]])
+
+
+def test_affinity_detector_learns_cocktail_party(small_affinity, cocktail):
+    s = seq_split(len(cocktail))
+    val = cocktail.frames[s["val"]]
+    truth = [f.groups for f in val]
+    assert set(small_affinity.thresholds_) == {"2/3", "1"}
+    assert all(0.1 <= t <= 0.9 for t in small_affinity.thresholds_.values())
+    # far above chance and near GCFF (0.848 on all frames) on frames it was not trained on
+    assert f1_at(truth, small_affinity.predict_frames(val), "2/3") > 0.8
+    assert f1_at(truth, small_affinity.predict_frames(val, T="1"), "1") > 0.5
+
+
+def test_affinity_predict_contract_and_checkpoint(small_affinity, cocktail, tmp_path):
+    f = cocktail.frames[-3]
+    out = small_affinity.predict(f.xy, f.yaw)
+    assert out["labels"].shape == (f.n_people,)
+    assert out["centres"].shape == (len(out["groups"]), 2)
+    for k, g in enumerate(out["groups"]):
+        assert len(g) >= 2 and all(out["labels"][p] == k for p in g)
+        # the centre lies among its members
+        assert np.linalg.norm(out["centres"][k] - f.xy[g].mean(0)) < 1.0
+    path = small_affinity.save(tmp_path / "aff.pkl")
+    again = GroupDetector.load(path)
+    assert isinstance(again, AffinityDetector)
+    assert again.thresholds_ == small_affinity.thresholds_
+    assert np.array_equal(again.pair_probabilities(f.xy, f.yaw), small_affinity.pair_probabilities(f.xy, f.yaw))
+    with pytest.raises(ValueError, match="finite"):
+        small_affinity.predict(np.array([[0.0, np.nan], [1.0, 1.0]]), np.zeros(2))
+    with pytest.raises(ValueError, match="3 positions but 2"):
+        small_affinity.predict(np.zeros((3, 2)), np.zeros(2))
+    junk = tmp_path / "junk.pkl"
+    junk.write_bytes(b"\x80\x04not a pickle")
+    with pytest.raises(ValueError, match="junk.pkl"):
+        AffinityDetector.load(junk)
+    with pytest.raises(ValueError, match="no threshold"):
+        small_affinity.use_threshold("1/2")
+
+
+def test_unfitted_and_degenerate_inputs():
+    det = AffinityDetector()
+    with pytest.raises(RuntimeError, match="not fitted"):
+        det.predict(np.zeros((2, 2)), np.zeros(2))
+    X, i, j = pair_features(np.zeros((1, 2)), np.zeros(1))
+    assert X.shape == (0, len(FEATURES)) and len(i) == 0
+
+
+def test_one_person_and_an_empty_frame(small_affinity):
+    assert small_affinity.predict(np.zeros((1, 2)), np.zeros(1))["groups"] == []
+    assert small_affinity.predict(np.zeros((0, 2)), np.zeros(0))["groups"] == []
+
+
+def test_committed_affinity_detector_beats_gcff_on_the_papers_test_frames(cocktail):
+    det = GroupDetector.pretrained()          # the default kind: the put-forward pair detector
+    assert isinstance(det, AffinityDetector)
+    s = seq_split(len(cocktail))
+    test = cocktail.frames[s["test"]]
+    truth = [f.groups for f in test]
+    from ospace_lib.baselines.gcff import GCFF
+
+    gcff = GCFF.for_dataset(cocktail).predict(test)
+    for T in ("2/3", "1"):
+        assert f1_at(truth, det.predict_frames(test, T=T), T) >= f1_at(truth, gcff, T)
+    with pytest.raises(ValueError, match="kind must be one of"):
+        GroupDetector.pretrained(kind="mystery")
+
+
+def test_cli_predicts_with_an_affinity_checkpoint(small_affinity, cocktail, tmp_path):
+    from ospace_lib.cli import main
+    from ospace_lib.predictions import score_prediction_file
+
+    ckpt = small_affinity.save(tmp_path / "aff.pkl")
+    out = tmp_path / "aff.jsonl"
+    assert main(["predict", "--method", "model", "--model", str(ckpt), "--data", "CocktailParty",
+                 "--out", str(out), "--tuned-for", "1"]) == 0
+    s = seq_split(len(cocktail))
+    res = score_prediction_file(cocktail, out, s["val"])
+    val = cocktail.frames[s["val"]]
+    expected = f1_at([f.groups for f in val], small_affinity.predict_frames(val, T="1"), "1")
+    assert res["T=1"]["f1"] == pytest.approx(expected)
+
+
+def test_average_link_agrees_with_scipy(rng):
+    from scipy.cluster.hierarchy import fcluster, linkage
+
+    for n in (2, 5, 9, 18):
+        for _ in range(20):
+            prob = rng.uniform(0, 1, n * (n - 1) // 2)
+            thr = rng.uniform(0.2, 0.8)
+            ours = average_link(n, prob, thr)
+            # scipy: condensed distances 1 - p, merged while the average distance is below 1 - thr
+            theirs = fcluster(linkage(1 - prob, method="average"), t=1 - thr, criterion="distance")
+            same_ours = ours[:, None] == ours[None, :]
+            same_theirs = theirs[:, None] == theirs[None, :]
+            assert np.array_equal(same_ours, same_theirs)
