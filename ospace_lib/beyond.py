@@ -1,14 +1,19 @@
 """Beyond the paper: the experiments of ``reproduce`` whose names start with ``beyond-``.
 
-* An ablation on Cocktail Party's 80/10/10 split: the paper's model, + a per-person head,
-  + a scene-centred grid with random rotations (one room), + every other dataset's
-  training frames (the model we put forward, ``beyond-anyroom``).
-* ``beyond-anyroom`` on the five sequential folds of Cocktail Party, beside GCFF.
-* The same model's test F1 on every dataset (one network for every room), beside GCFF
-  (published parameters; SALSA's tuned on its training frames).
-* Leave one dataset out: trained on the others, tested on all frames of the one left out.
+* An ablation on Cocktail Party's 80/10/10 split. The heatmap line: the paper's model,
+  + a per-person head, + a scene-centred grid with random rotations (one room), + every
+  other dataset's training frames (``beyond-anyroom``, one heatmap for every room). The
+  pair line (:mod:`ospace_lib.affinity`): affinities from geometry alone
+  (``beyond-affinity-geometry``), + GCFF's co-memberships as pair features
+  (``beyond-affinity``, the detector put forward).
+* ``beyond-affinity`` on the five sequential folds of Cocktail Party, beside GCFF.
+* Both multi-room models' test F1 on every dataset, beside GCFF (published parameters;
+  SALSA's tuned on its training frames).
+* Leave one dataset out: ``beyond-affinity`` trained on the others, tested on all frames
+  of the one left out.
 
-Nothing is tuned on test frames: early stopping and decoding use validation frames only.
+Nothing is tuned on test frames: early stopping, decoding and the affinity cut use
+validation frames only.
 """
 
 from __future__ import annotations
@@ -21,15 +26,21 @@ from .datasets import load_dataset
 from .experiments import dataset_room_image, split_parts
 from .predictions import write_predictions
 
-__all__ = ["beyond_runs", "beyond_markdown", "OTHER_DATASETS", "PUT_FORWARD", "PRETRAINED"]
+__all__ = ["beyond_runs", "beyond_markdown", "build_pretrained", "OTHER_DATASETS", "PUT_FORWARD", "PRETRAINED",
+           "PRETRAINED_AFFINITY"]
 
 OTHER_DATASETS = ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA")
 ALL_DATASETS = ("CocktailParty",) + OTHER_DATASETS
-PUT_FORWARD = "beyond-anyroom"
+#: The heatmap detector for rooms of any size (scene-centred grid, every dataset).
+HEATMAP_ANYROOM = "beyond-anyroom"
+#: The detector put forward: learned pair affinities (:mod:`ospace_lib.affinity`).
+PUT_FORWARD = "beyond-affinity"
 #: SALSA's frames are 3 s apart and 18 people strong: every third one keeps training short.
 SALSA_STEP = 3
-#: The committed checkpoint of the put-forward model (seq80 training parts of every dataset).
+#: The committed checkpoints (seq80 training parts of every dataset): the heatmap detector
+#: for rooms of any size and the put-forward pair-affinity detector.
 PRETRAINED = Path("ospace_lib") / "pretrained" / "anyroom.pt"
+PRETRAINED_AFFINITY = Path("ospace_lib") / "pretrained" / "affinity.pkl"
 LODO = {"CocktailParty": ("CocktailParty",), "CoffeeBreak": ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2"),
         "SALSA": ("SALSA",)}
 
@@ -46,24 +57,59 @@ def _parts(ds, split="seq80"):
     return train, list(ds.frames[p["val"]])
 
 
-def _write(det, ds, name, split, out, root, entry, parts_to_score):
-    """Predict every frame of ``ds`` with both tuned decoders; score the named parts."""
-    hms, props = det.predict_outputs(ds.frames, source=ds.name)
+def _write_groups(groups_for, ds, name, split, out, root, entry, parts_to_score, extra=lambda T: {}):
+    """Write ``groups_for(T)`` (each frame's groups, decoded for T) and score the named parts."""
     entries = []
     for T, suffix in (("2/3", ""), ("1", "-T1")):
-        groups = det.decode_frames(ds.frames, hms, props, T)
         pred = out / "preds" / f"{name}{suffix}-{split}-{ds.name.replace('/', '-')}.jsonl"
-        write_predictions(pred, ds.frames, groups)
+        write_predictions(pred, ds.frames, groups_for(T))
         rel = pred.relative_to(root) if pred.is_relative_to(root) else pred
         for part, sl in parts_to_score:
             e = entry(name + suffix, "model", ds.name, split, part, sl, rel, root)
             e["tuned_for"] = f"T={T}"
+            e.update(extra(T))
             entries.append(e)
     return entries
 
 
+def _write(det, ds, name, split, out, root, entry, parts_to_score):
+    """Predict every frame of ``ds`` with both tuned decoders; score the named parts."""
+    hms, props = det.predict_outputs(ds.frames, source=ds.name)
+    return _write_groups(lambda T: det.decode_frames(ds.frames, hms, props, T),
+                         ds, name, split, out, root, entry, parts_to_score)
+
+
+def _write_affinity(det, ds, name, split, out, root, entry, parts_to_score, cache=None):
+    """As :func:`_write`, for an :class:`~ospace_lib.affinity.AffinityDetector` (each T's cut)."""
+    probs = det.frame_probabilities(ds.frames, cache)
+    return _write_groups(lambda T: det.predict_frames(ds.frames, T=T, probabilities=probs),
+                         ds, name, split, out, root, entry, parts_to_score,
+                         extra=lambda T: {"threshold": det.thresholds_[T]})
+
+
+def _training_frames(data, cp_split="seq80"):
+    """Cocktail Party's training and validation frames of ``cp_split`` plus every other
+    dataset's seq80 training and validation parts."""
+    tr, va = _parts(data["CocktailParty"], cp_split)
+    for n in OTHER_DATASETS:
+        a, b = _parts(data[n])
+        tr, va = tr + a, va + b
+    return tr, va
+
+
+def build_pretrained(path: Path = PRETRAINED_AFFINITY, seed: int = 0) -> Path:
+    """Train the put-forward detector on the seq80 training parts of every dataset (cut
+    tuned on their validation parts) and save it: the committed checkpoint."""
+    from .affinity import AffinityDetector
+
+    data = {n: load_dataset(n) for n in ALL_DATASETS}
+    tr, va = _training_frames(data)
+    return AffinityDetector(seed=seed).fit(tr, va).save(path)
+
+
 def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0) -> list:
     """Run every ``beyond-`` experiment; ``entry`` makes a results.json entry (see reproduce)."""
+    from .affinity import AffinityDetector, FeatureCache
     from .anyroom import AnyRoomConfig, fit_anyroom
     from .baselines.gcff import tune_gcff
     from .train import TrainConfig, fit
@@ -73,6 +119,8 @@ def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0
     cfg_any = AnyRoomConfig(seed=seed)
     if quick:
         cfg_any.epochs, cfg_any.patience = 3, 3
+    aff_kw = {"max_iter": 20} if quick else {}
+    cache = FeatureCache()
     entries = []
 
     def stamp(msg, t):
@@ -95,25 +143,44 @@ def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0
     entries += _write(det, cp, "beyond-scene-cp", "seq80", out, root, entry, seq_parts)
     stamp("beyond-scene-cp seq80", t)
 
-    # --- the put-forward model: every dataset's training frames ------------------------
+    # --- the heatmap for rooms of any size: every dataset's training frames -------------
     others_train, others_val = [], []
     for n in OTHER_DATASETS:
         a, b = _parts(data[n])
         others_train += a
         others_val += b
+    t = time.time()
+    det = fit_anyroom(train + others_train, val + others_val, cfg_any, progress=True)
+    entries += _write(det, cp, HEATMAP_ANYROOM, "seq80", out, root, entry, seq_parts)
+    for n in OTHER_DATASETS:
+        q = split_parts(len(data[n]), "seq80")
+        entries += _write(det, data[n], HEATMAP_ANYROOM, "seq80", out, root, entry,
+                          [("val", q["val"]), ("test", q["test"])])
+    if not quick:
+        det.save(root / PRETRAINED)
+    stamp(f"{HEATMAP_ANYROOM} seq80", t)
+
+    # --- pair affinities: geometry alone, then with GCFF's co-memberships ----------------
+    t = time.time()
+    aff = AffinityDetector(gcff_grid=(), seed=seed, **aff_kw).fit(train + others_train, val + others_val, cache=cache)
+    entries += _write_affinity(aff, cp, "beyond-affinity-geometry", "seq80", out, root, entry, seq_parts, cache)
+    stamp("beyond-affinity-geometry seq80", t)
+
+    # --- the put-forward model: every dataset's training frames ------------------------
     for split in ["seq80"] + [f"cv5-fold{k}" for k in range(1, 6)]:
         t = time.time()
         tr, va = _parts(cp, split)
-        det = fit_anyroom(tr + others_train, va + others_val, cfg_any, progress=True)
+        aff = AffinityDetector(seed=seed, **aff_kw).fit(tr + others_train, va + others_val, cache=cache)
         sp = split_parts(len(cp), split)
         parts = seq_parts if split == "seq80" else [("val", sp["val"]), ("test", sp["test"])]
-        entries += _write(det, cp, PUT_FORWARD, split, out, root, entry, parts)
+        entries += _write_affinity(aff, cp, PUT_FORWARD, split, out, root, entry, parts, cache)
         if split == "seq80":
             for n in OTHER_DATASETS:
                 q = split_parts(len(data[n]), "seq80")
-                entries += _write(det, data[n], PUT_FORWARD, "seq80", out, root, entry,
-                                  [("val", q["val"]), ("test", q["test"])])
-            det.save(root / PRETRAINED)
+                entries += _write_affinity(aff, data[n], PUT_FORWARD, "seq80", out, root, entry,
+                                           [("val", q["val"]), ("test", q["test"])], cache)
+            if not quick:
+                aff.save(root / PRETRAINED_AFFINITY)
         stamp(f"{PUT_FORWARD} {split}", t)
 
     # --- GCFF on SALSA: stride and mdl tuned on its training frames ----------------------
@@ -140,9 +207,9 @@ def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0
                 a, b = _parts(data[n])
                 tr += a
                 va += b
-        det = fit_anyroom(tr, va, cfg_any, progress=True)
+        aff = AffinityDetector(seed=seed, **aff_kw).fit(tr, va, cache=cache)
         for n in names:
-            entries += _write(det, data[n], "beyond-lodo", "all", out, root, entry, [("all", slice(None))])
+            entries += _write_affinity(aff, data[n], "beyond-lodo", "all", out, root, entry, [("all", slice(None))], cache)
         stamp(f"beyond-lodo without {left}", t)
     return entries
 
@@ -159,7 +226,9 @@ def beyond_markdown(ex, find, fmt) -> list:
     what = {"paper-unweighted": "the paper's model",
             "beyond-person-head": "+ per-person head: learned o-space proposals instead of a fixed stride",
             "beyond-scene-cp": "+ grid centred on the scene, random rotation/reflection/shift/jitter, no room map",
-            PUT_FORWARD: "+ the training frames of Coffee Break and SALSA (one model for every room)",
+            HEATMAP_ANYROOM: "+ the training frames of Coffee Break and SALSA (one heatmap for every room)",
+            "beyond-affinity-geometry": "no heatmap: pair affinities from geometry alone, average-linkage groups, every dataset",
+            PUT_FORWARD: "+ GCFF's co-memberships over a grid of its parameters as pair features (put forward)",
             "gcff": "GCFF, published parameters"}
     for name, desc in what.items():
         v = both(name, dataset="CocktailParty", split="seq80", part="val")
@@ -167,6 +236,13 @@ def beyond_markdown(ex, find, fmt) -> list:
         if all(v) and all(te):
             lines.append(f"| {name} | {desc} | {v[0]['T=2/3']['f1']:.3f} | {v[1]['T=1']['f1']:.3f} | "
                          f"{te[0]['T=2/3']['f1']:.3f} | {te[1]['T=1']['f1']:.3f} |")
+    g = both("gcff", dataset="CocktailParty", split="seq80", part="test")
+    m = both(PUT_FORWARD, dataset="CocktailParty", split="seq80", part="test")
+    if all(g) and all(m):
+        ok = m[0]["T=2/3"]["f1"] >= g[0]["T=2/3"]["f1"] and m[1]["T=1"]["f1"] >= g[1]["T=1"]["f1"]
+        lines += ["", f"Target on the paper's test frames: at least GCFF on both T "
+                  f"({g[0]['T=2/3']['f1']:.3f} / {g[1]['T=1']['f1']:.3f}). Measured: "
+                  f"{m[0]['T=2/3']['f1']:.3f} / {m[1]['T=1']['f1']:.3f} -> " + ("met." if ok else "not met.")]
     lines += ["", f"### `{PUT_FORWARD}` on five sequential folds of Cocktail Party (test F1)", "",
               "| fold | model T=2/3 | model T=1 | GCFF T=2/3 | GCFF T=1 |", "|---|---|---|---|---|"]
     rows = []
@@ -183,16 +259,18 @@ def beyond_markdown(ex, find, fmt) -> list:
                   f"average about 0.865 / 0.703. Measured: {mean[0]:.3f} / {mean[1]:.3f} -> "
                   + ("met." if mean[0] >= 0.90 and mean[1] >= 0.76 else "not met."), ""]
     lines += ["### One model for every room: test parts (sequential 80/10/10 of each dataset)", "",
-              "| dataset | model T=2/3 | model T=1 | GCFF T=2/3 | GCFF T=1 | GCFF parameters |", "|---|---|---|---|---|---|"]
+              "| dataset | model | model T=2/3 | model T=1 | GCFF T=2/3 | GCFF T=1 | GCFF parameters |",
+              "|---|---|---|---|---|---|---|"]
     for n in ALL_DATASETS:
-        m = both(PUT_FORWARD, dataset=n, split="seq80", part="test")
         gname = "gcff-tuned" if n == "SALSA" else "gcff"
         g = find(ex, name=gname, dataset=n, split="seq80", part="test")
-        if all(m) and g:
-            src = "tuned on training frames" if n == "SALSA" else "published"
-            lines.append(f"| {n} | {m[0]['T=2/3']['f1']:.3f} | {m[1]['T=1']['f1']:.3f} | {g['T=2/3']['f1']:.3f} | "
-                         f"{g['T=1']['f1']:.3f} | {src} |")
-    lines += ["", "### Leave one dataset out (trained on the others; every frame of the one left out)", "",
+        for model in (PUT_FORWARD, HEATMAP_ANYROOM):
+            m = both(model, dataset=n, split="seq80", part="test")
+            if all(m) and g:
+                src = "tuned on training frames" if n == "SALSA" else "published"
+                lines.append(f"| {n} | {model} | {m[0]['T=2/3']['f1']:.3f} | {m[1]['T=1']['f1']:.3f} | "
+                             f"{g['T=2/3']['f1']:.3f} | {g['T=1']['f1']:.3f} | {src} |")
+    lines += ["", f"### Leave one dataset out (`{PUT_FORWARD}` trained on the others; every frame of the one left out)", "",
               "| left out | model T=2/3 | model T=1 | GCFF T=2/3 | GCFF T=1 |", "|---|---|---|---|---|"]
     for n in ALL_DATASETS:
         m = both("beyond-lodo", dataset=n, split="all", part="all")

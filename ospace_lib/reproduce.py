@@ -240,6 +240,12 @@ def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | Non
 
         entries += beyond_runs(out, root, _entry, quick, seed)
     results = {"experiments": entries}
+    # prediction files of experiments that no longer exist would only mislead
+    written = {(root / e["pred_file"]).resolve() for e in entries}
+    for stale in (out / "preds").glob("*.jsonl"):
+        if stale.resolve() not in written:
+            stale.unlink()
+            _log(f"removed {stale.name}: no experiment writes it any more")
     from .report_figures import write_figures
 
     write_figures(results, figures, out / "figures", root)

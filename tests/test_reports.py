@@ -43,3 +43,22 @@ def test_schema(results):
         assert not Path(e["pred_file"]).is_absolute()
     names = {e["name"] for e in results["experiments"]}
     assert "gcff" in names
+
+
+def test_every_prediction_file_belongs_to_an_entry(results):
+    used = {(ROOT / e["pred_file"]).resolve() for e in results["experiments"]}
+    stale = [p.name for p in (ROOT / "reports" / "preds").glob("*.jsonl") if p.resolve() not in used]
+    assert not stale, f"prediction files no experiment writes: {stale}"
+
+
+def test_the_put_forward_model_has_every_required_part(results):
+    from ospace_lib.beyond import PUT_FORWARD
+
+    ex = results["experiments"]
+    have = {(e["name"], e["split"], e["part"]) for e in ex if e["dataset"] == "CocktailParty"}
+    for name in (PUT_FORWARD, PUT_FORWARD + "-T1"):
+        assert (name, "seq80", "test") in have
+        assert all((name, f"cv5-fold{k}", "test") in have for k in range(1, 6))
+    for n in ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA"):
+        assert any(e["name"] == PUT_FORWARD and e["dataset"] == n and e["part"] == "test" for e in ex)
+        assert any(e["name"] == "beyond-lodo" and e["dataset"] == n for e in ex)
