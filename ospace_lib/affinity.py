@@ -20,7 +20,6 @@ The classifier is scikit-learn's gradient-boosted trees
 from __future__ import annotations
 
 import functools
-import io
 import pickle
 import sys
 from pathlib import Path
@@ -47,6 +46,8 @@ FEATURES = (("distance", "facing_sum", "facing_product", "side_sum", "relative_o
             + tuple(f"gcff_{s}_{m}" for s, m in GCFF_GRID))
 CHECKPOINT_KIND = "ospace-affinity"
 CHECKPOINT_VERSION = 1
+#: First bytes of an affinity checkpoint file (a pickle follows).
+MAGIC = b"ospace-affinity-checkpoint\n"
 THRESHOLDS = tuple(np.round(np.arange(0.1, 0.91, 0.05), 2))
 
 
@@ -415,7 +416,7 @@ class AffinityDetector:
 
     # ------------------------------------------------------------------ persistence
     def save(self, path) -> Path:
-        """Write a checkpoint (a pickle: load only checkpoints you trust)."""
+        """Write a checkpoint: :data:`MAGIC`, then a pickle (load only checkpoints you trust)."""
         import sklearn
 
         self._fitted()
@@ -428,7 +429,7 @@ class AffinityDetector:
                             "seed": self.seed},
                  "thresholds": dict(self.thresholds_), "history": self.history,
                  "classifier": self.classifier_}
-        path.write_bytes(pickle.dumps(state, protocol=4))
+        path.write_bytes(MAGIC + pickle.dumps(state, protocol=4))
         return path
 
     @classmethod
@@ -458,14 +459,19 @@ class AffinityDetector:
 
 
 def read_checkpoint(path: Path):
-    """The state dict of an affinity checkpoint, or None if ``path`` is not one."""
-    data = Path(path).read_bytes()
-    if not data.startswith(b"\x80"):
-        return None
+    """The state dict of an affinity checkpoint, or None if ``path`` is not one.
+
+    Only a file that starts with :data:`MAGIC` is unpickled, so other checkpoints (the
+    heatmap detector's torch files, loaded with ``weights_only``) never are.
+    """
+    with open(path, "rb") as fh:
+        if fh.read(len(MAGIC)) != MAGIC:
+            return None
+        data = fh.read()
     try:
-        state = pickle.load(io.BytesIO(data))
-    except Exception:
-        return None
+        state = pickle.loads(data)
+    except Exception as e:
+        raise ValueError(f"{path}: a damaged ospace affinity checkpoint ({type(e).__name__}: {e})") from None
     if not isinstance(state, dict) or state.get("kind") != CHECKPOINT_KIND or state.get("version") != CHECKPOINT_VERSION:
-        return None
+        raise ValueError(f"{path}: not an ospace affinity checkpoint of version {CHECKPOINT_VERSION}")
     return state

@@ -80,9 +80,15 @@ def test_affinity_predict_contract_and_checkpoint(small_affinity, cocktail, tmp_
     with pytest.raises(ValueError, match="3 positions but 2"):
         small_affinity.predict(np.zeros((3, 2)), np.zeros(2))
     junk = tmp_path / "junk.pkl"
-    junk.write_bytes(b"\x80\x04not a pickle")
+    junk.write_bytes(b"not a checkpoint at all")
     with pytest.raises(ValueError, match="junk.pkl"):
         AffinityDetector.load(junk)
+    with pytest.raises(ValueError, match="junk.pkl"):
+        GroupDetector.load(junk)          # not unpickled: no affinity header, not a torch file
+    damaged = tmp_path / "damaged.pkl"
+    damaged.write_bytes(path.read_bytes()[:200])
+    with pytest.raises(ValueError, match="damaged.pkl: a damaged ospace affinity checkpoint"):
+        GroupDetector.load(damaged)
     with pytest.raises(ValueError, match="no threshold"):
         small_affinity.use_threshold("1/2")
 
