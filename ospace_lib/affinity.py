@@ -216,7 +216,8 @@ class _Forest:
             go_right = flat[offset + self.feature[node]] > self.threshold[node]
             node = np.where(go_right, self.right[node], self.left[node])
         raw = self.baseline + self.value[node].sum(axis=1)
-        return 1.0 / (1.0 + np.exp(-raw))
+        with np.errstate(over="ignore"):  # exp overflows to inf for very negative raw scores: p = 0
+            return 1.0 / (1.0 + np.exp(-raw))
 
 
 class FeatureCache:

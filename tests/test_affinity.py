@@ -149,3 +149,20 @@ def test_average_link_agrees_with_scipy(rng):
             same_ours = ours[:, None] == ours[None, :]
             same_theirs = theirs[:, None] == theirs[None, :]
             assert np.array_equal(same_ours, same_theirs)
+
+
+def test_flat_forest_matches_sklearn(small_affinity, cocktail):
+    import warnings
+
+    X = np.vstack([pair_features(f.xy, f.yaw)[0] for f in cocktail.frames[::40]])
+    ours = small_affinity._forest.predict_proba1(X)
+    theirs = small_affinity.classifier_.predict_proba(X)[:, 1]
+    assert np.allclose(ours, theirs, rtol=0, atol=1e-12)
+    far = X[:1].copy()
+    far[0, 0] = 1e6                      # two people a thousand kilometres apart
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        p = small_affinity._forest.predict_proba1(far)
+    assert 0.0 <= p[0] < 0.5
+    with pytest.raises(ValueError, match="finite"):
+        small_affinity._forest.predict_proba1(np.full_like(far, np.nan))
