@@ -11,7 +11,6 @@ import argparse
 import statistics
 import sys
 import time
-from pathlib import Path
 
 
 def _time_frames(det, frames):
@@ -25,11 +24,11 @@ def _time_frames(det, frames):
 
 
 def main():
-    import ospace_lib
     from ospace_lib import GroupDetector, load_dataset
+    from ospace_lib.affinity import PRETRAINED_PATH
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--model", default=str(Path(ospace_lib.__file__).parent / "pretrained" / "affinity.pkl"))
+    ap.add_argument("--model", default=str(PRETRAINED_PATH))
     args = ap.parse_args()
     det = GroupDetector.load(args.model)
     print(f"model: {args.model} ({type(det).__name__})")

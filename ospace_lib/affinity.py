@@ -33,7 +33,7 @@ from .groups import labels_to_groups
 from .metrics import score_both
 
 __all__ = ["pair_features", "pair_targets", "average_link", "AffinityDetector", "FeatureCache", "FEATURES",
-           "GCFF_GRID", "CHECKPOINT_KIND"]
+           "GCFF_GRID", "CHECKPOINT_KIND", "PRETRAINED_PATH"]
 
 #: GCFF parameters (stride m, mdl m²) whose co-membership is a pair feature.
 GCFF_GRID = tuple((s, m) for s in (0.5, 0.7, 0.9) for m in (1.0, 3.0, 6.0))
@@ -49,6 +49,8 @@ CHECKPOINT_VERSION = 1
 #: First bytes of an affinity checkpoint file (a pickle follows).
 MAGIC = b"ospace-affinity-checkpoint\n"
 THRESHOLDS = tuple(np.round(np.arange(0.1, 0.91, 0.05), 2))
+#: The committed detector (``python -m ospace_lib pretrain`` and ``make reproduce`` rebuild it).
+PRETRAINED_PATH = Path(__file__).parent / "pretrained" / "affinity.pkl"
 
 
 @functools.lru_cache(maxsize=16)
@@ -340,20 +342,19 @@ class AffinityDetector:
         if self._forest is None:
             raise RuntimeError("this AffinityDetector is not fitted yet: call fit() or load a checkpoint")
 
+    def _probabilities(self, X) -> np.ndarray:
+        self._fitted()
+        return self._forest.predict_proba1(X) if len(X) else np.zeros(0)
+
     def pair_probabilities(self, xy, yaw) -> np.ndarray:
         """Probability that each pair (``numpy.triu_indices`` order) shares a group."""
         self._fitted()
-        X, _, _ = pair_features(xy, yaw, self.gcff_grid, self.gcff_iter)
-        return self._forest.predict_proba1(X) if len(X) else np.zeros(0)
+        return self._probabilities(pair_features(xy, yaw, self.gcff_grid, self.gcff_iter)[0])
 
     def frame_probabilities(self, frames: Sequence, cache: FeatureCache | None = None) -> list:
         """:meth:`pair_probabilities` of each frame."""
         self._fitted()
-        out = []
-        for f in frames:
-            X = self._features(f, cache)
-            out.append(self._forest.predict_proba1(X) if len(X) else np.zeros(0))
-        return out
+        return [self._probabilities(self._features(f, cache)) for f in frames]
 
     def use_threshold(self, T: str) -> "AffinityDetector":
         """Use the threshold tuned for ``T`` ("2/3" or "1") from now on; returns self."""
@@ -452,11 +453,11 @@ class AffinityDetector:
     @classmethod
     def pretrained(cls) -> "AffinityDetector":
         """The committed detector, trained on the training parts of Cocktail Party, Coffee
-        Break and SALSA; ``make reproduce`` rebuilds it (``ospace_lib/pretrained/affinity.pkl``)."""
-        path = Path(__file__).parent / "pretrained" / "affinity.pkl"
-        if not path.is_file():
-            raise FileNotFoundError(f"{path.name}: no pretrained checkpoint in this installation; run `make reproduce`")
-        return cls.load(path)
+        Break and SALSA (:data:`PRETRAINED_PATH`); ``make reproduce`` rebuilds it."""
+        if not PRETRAINED_PATH.is_file():
+            raise FileNotFoundError(f"{PRETRAINED_PATH.name}: no pretrained checkpoint in this installation; "
+                                    f"run `python -m ospace_lib pretrain` or `make reproduce`")
+        return cls.load(PRETRAINED_PATH)
 
 
 def read_checkpoint(path: Path):

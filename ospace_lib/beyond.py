@@ -87,24 +87,24 @@ def _write_affinity(det, ds, name, split, out, root, entry, parts_to_score, cach
                          extra=lambda T: {"threshold": det.thresholds_[T]})
 
 
-def _training_frames(data, cp_split="seq80"):
-    """Cocktail Party's training and validation frames of ``cp_split`` plus every other
-    dataset's seq80 training and validation parts."""
-    tr, va = _parts(data["CocktailParty"], cp_split)
-    for n in OTHER_DATASETS:
-        a, b = _parts(data[n])
+def _pooled(data, names=ALL_DATASETS, cp_split="seq80"):
+    """The training and validation frames of the named datasets, in that order: seq80
+    parts, except Cocktail Party's, which come from ``cp_split``."""
+    tr, va = [], []
+    for n in names:
+        a, b = _parts(data[n], cp_split if n == "CocktailParty" else "seq80")
         tr, va = tr + a, va + b
     return tr, va
 
 
-def build_pretrained(path: Path = PRETRAINED_AFFINITY, seed: int = 0) -> Path:
+def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
     """Train the put-forward detector on the seq80 training parts of every dataset (cut
-    tuned on their validation parts) and save it: the committed checkpoint."""
-    from .affinity import AffinityDetector
+    tuned on their validation parts) and save it, by default as the committed checkpoint
+    (:data:`ospace_lib.affinity.PRETRAINED_PATH`)."""
+    from .affinity import PRETRAINED_PATH, AffinityDetector
 
     data = {n: load_dataset(n) for n in ALL_DATASETS}
-    tr, va = _training_frames(data)
-    return AffinityDetector(seed=seed).fit(tr, va).save(path)
+    return AffinityDetector(seed=seed).fit(*_pooled(data)).save(PRETRAINED_PATH if path is None else path)
 
 
 def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0) -> list:
@@ -144,13 +144,8 @@ def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0
     stamp("beyond-scene-cp seq80", t)
 
     # --- the heatmap for rooms of any size: every dataset's training frames -------------
-    others_train, others_val = [], []
-    for n in OTHER_DATASETS:
-        a, b = _parts(data[n])
-        others_train += a
-        others_val += b
     t = time.time()
-    det = fit_anyroom(train + others_train, val + others_val, cfg_any, progress=True)
+    det = fit_anyroom(*_pooled(data), cfg_any, progress=True)
     entries += _write(det, cp, HEATMAP_ANYROOM, "seq80", out, root, entry, seq_parts)
     for n in OTHER_DATASETS:
         q = split_parts(len(data[n]), "seq80")
@@ -162,15 +157,14 @@ def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0
 
     # --- pair affinities: geometry alone, then with GCFF's co-memberships ----------------
     t = time.time()
-    aff = AffinityDetector(gcff_grid=(), seed=seed, **aff_kw).fit(train + others_train, val + others_val, cache=cache)
+    aff = AffinityDetector(gcff_grid=(), seed=seed, **aff_kw).fit(*_pooled(data), cache=cache)
     entries += _write_affinity(aff, cp, "beyond-affinity-geometry", "seq80", out, root, entry, seq_parts, cache)
     stamp("beyond-affinity-geometry seq80", t)
 
     # --- the put-forward model: every dataset's training frames ------------------------
     for split in ["seq80"] + [f"cv5-fold{k}" for k in range(1, 6)]:
         t = time.time()
-        tr, va = _parts(cp, split)
-        aff = AffinityDetector(seed=seed, **aff_kw).fit(tr + others_train, va + others_val, cache=cache)
+        aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pooled(data, cp_split=split), cache=cache)
         sp = split_parts(len(cp), split)
         parts = seq_parts if split == "seq80" else [("val", sp["val"]), ("test", sp["test"])]
         entries += _write_affinity(aff, cp, PUT_FORWARD, split, out, root, entry, parts, cache)
@@ -201,13 +195,8 @@ def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0
     # --- leave one dataset out ------------------------------------------------------------
     for left, names in LODO.items():
         t = time.time()
-        tr, va = [], []
-        for n in ALL_DATASETS:
-            if n not in names:
-                a, b = _parts(data[n])
-                tr += a
-                va += b
-        aff = AffinityDetector(seed=seed, **aff_kw).fit(tr, va, cache=cache)
+        kept = [n for n in ALL_DATASETS if n not in names]
+        aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pooled(data, kept), cache=cache)
         for n in names:
             entries += _write_affinity(aff, data[n], "beyond-lodo", "all", out, root, entry, [("all", slice(None))], cache)
         stamp(f"beyond-lodo without {left}", t)

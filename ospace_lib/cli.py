@@ -85,7 +85,7 @@ def cmd_train(args):
 def cmd_pretrain(args):
     from .beyond import build_pretrained
 
-    path = build_pretrained(Path(args.out))
+    path = build_pretrained(None if args.out is None else Path(args.out))
     print(f"wrote {path}", file=sys.stderr)
 
 
@@ -134,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.set_defaults(func=cmd_train)
 
     pt = sub.add_parser("pretrain", help="rebuild the committed pair-affinity detector (under a minute)")
-    pt.add_argument("--out", default=str(Path(__file__).parent / "pretrained" / "affinity.pkl"))
+    pt.add_argument("--out", help="checkpoint to write (default: the committed ospace_lib/pretrained/affinity.pkl)")
     pt.set_defaults(func=cmd_pretrain)
 
     r = sub.add_parser("reproduce", help="run every experiment and write reports/")

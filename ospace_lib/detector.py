@@ -217,10 +217,13 @@ class GroupDetector:
             o-space heatmap for rooms of any size (:mod:`ospace_lib.anyroom`,
             ``pretrained/anyroom.pt``).
         """
-        files = {"affinity": "affinity.pkl", "heatmap": "anyroom.pt"}
-        if kind not in files:
-            raise ValueError(f"kind must be one of {sorted(files)}, got {kind!r}")
-        path = Path(__file__).parent / "pretrained" / files[kind]
+        if kind not in ("affinity", "heatmap"):
+            raise ValueError(f"kind must be one of ['affinity', 'heatmap'], got {kind!r}")
+        if kind == "affinity":
+            from .affinity import AffinityDetector
+
+            return AffinityDetector.pretrained()
+        path = Path(__file__).parent / "pretrained" / "anyroom.pt"
         if not path.is_file():
             raise FileNotFoundError(f"{path.name}: no pretrained checkpoint in this installation; run `make reproduce`")
         return cls.load(path)
