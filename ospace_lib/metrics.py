@@ -23,7 +23,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-__all__ = ["T_CARD", "T_ALL", "FrameCounts", "Score", "match_frame", "f1_at", "score_frames", "score_both"]
+__all__ = ["T_CARD", "T_ALL", "FrameCounts", "Score", "match_frame", "f1_at", "score_frames", "score_both", "hindsight_choice"]
 
 #: The two standard tolerance thresholds.
 T_CARD = Fraction(2, 3)
@@ -141,3 +141,41 @@ def score_both(true_groups: Sequence, detected_groups: Sequence) -> dict[str, Sc
         "T=2/3": score_frames(true_groups, detected_groups, T_CARD),
         "T=1": score_frames(true_groups, detected_groups, T_ALL),
     }
+
+
+def hindsight_choice(true_groups: Sequence, candidates: Sequence, T=T_CARD) -> tuple[list[int], Score]:
+    """The best of several candidate detections per frame, chosen knowing the truth.
+
+    An upper bound for any method that picks one of these candidates in each frame (a
+    parameter setting of GCFF, a cut of a tree): it tells how much a better *choice*
+    could gain, not what a detector achieves. Never use it to report a result.
+
+    Parameters
+    ----------
+    true_groups : sequence
+        One list of true groups per frame.
+    candidates : sequence
+        One sequence of candidate detections per frame (each a list of groups).
+    T : tolerance
+
+    Returns
+    -------
+    choice : list of int
+        Per frame, the index of the candidate with the highest precision + recall (the
+        first on ties), so the mean precision + mean recall is the highest these
+        candidates allow.
+    score : Score
+        The score of those choices.
+    """
+    if len(true_groups) != len(candidates):
+        raise ValueError(f"{len(true_groups)} true frames but candidates for {len(candidates)} frames")
+    choice, chosen = [], []
+    for k, (truth, cands) in enumerate(zip(true_groups, candidates)):
+        cands = list(cands)
+        if not cands:
+            raise ValueError(f"frame {k} has no candidate detections")
+        gain = [(c.precision + c.recall) for c in (match_frame(truth, d, T) for d in cands)]
+        best = int(np.argmax(gain))
+        choice.append(best)
+        chosen.append(cands[best])
+    return choice, score_frames(true_groups, chosen, T)

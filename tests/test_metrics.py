@@ -63,3 +63,40 @@ def test_bad_arguments():
         match_frame([(1, 2)], [(1, 2)], T=0.5)
     with pytest.raises(ValueError, match="twice"):
         match_frame([(1, 1)], [])
+
+
+def test_hindsight_choice_picks_the_best_candidate_per_frame():
+    from ospace_lib.metrics import hindsight_choice
+
+    truth = [[(1, 2, 3)], [(1, 2), (3, 4)]]
+    cands = [[[(1, 2)], [(1, 2, 3)], []],            # exact at index 1
+             [[(1, 2, 3, 4)], [(1, 2)], [(1, 2), (3, 4)]]]
+    choice, s = hindsight_choice(truth, cands, T_ALL)
+    assert choice == [1, 2]
+    assert s.f1 == 1.0
+    # at T=2/3, {1,2} already matches {1,2,3}: the first of the tied candidates wins
+    choice, _ = hindsight_choice(truth, cands, T_CARD)
+    assert choice[0] == 0
+    # never below any single candidate used throughout
+    for k in range(3):
+        assert s.f1 >= f1_at(truth, [cands[0][k], cands[1][k]], T_ALL)
+    with pytest.raises(ValueError, match="frame 1 has no candidate"):
+        hindsight_choice(truth, [cands[0], []])
+    with pytest.raises(ValueError, match="candidates for 1 frames"):
+        hindsight_choice(truth, cands[:1])
+
+
+def test_gcff_settings_chosen_in_hindsight_leave_headroom(cocktail):
+    # Lesson 10's finding: on Cocktail Party some GCFF setting is (nearly) right in almost
+    # every frame, so choosing the setting per frame, not new candidates, is what limits F1.
+    from ospace_lib.baselines.gcff import GCFF
+    from ospace_lib.metrics import hindsight_choice
+
+    frames = cocktail.frames
+    grid = [GCFF(stride=s, mdl=m) for s in (0.5, 0.7, 0.9) for m in (1.0, 3.0, 6.0)]
+    per_setting = [g.predict(frames) for g in grid]
+    cands = [[p[k] for p in per_setting] for k in range(len(frames))]
+    truth = [f.groups for f in frames]
+    best_fixed = max(f1_at(truth, p, T_CARD) for p in per_setting)
+    _, s = hindsight_choice(truth, cands, T_CARD)
+    assert best_fixed < 0.90 < s.f1
