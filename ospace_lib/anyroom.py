@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
@@ -34,10 +35,12 @@ from .model import OSpaceNet
 from .ospace import Grid, fit_stride
 from .train import EarlyStopping, _person_loss, set_seed, tune_decoders
 
-__all__ = ["AnyRoomConfig", "fit_anyroom", "scene_offset", "CANVAS"]
+__all__ = ["AnyRoomConfig", "fit_anyroom", "scene_offset", "CANVAS", "PRETRAINED_PATH"]
 
 #: Side of the square canvas (metres).
 CANVAS = 16.0
+#: The committed detector for rooms of any size (``make reproduce`` rebuilds it).
+PRETRAINED_PATH = Path(__file__).parent / "pretrained" / "anyroom.pt"
 
 
 @dataclass

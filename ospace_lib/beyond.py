@@ -26,8 +26,7 @@ from .datasets import load_dataset
 from .experiments import dataset_room_image, split_parts
 from .predictions import write_predictions
 
-__all__ = ["beyond_runs", "beyond_markdown", "build_pretrained", "OTHER_DATASETS", "PUT_FORWARD", "PRETRAINED",
-           "PRETRAINED_AFFINITY"]
+__all__ = ["beyond_runs", "beyond_markdown", "build_pretrained", "OTHER_DATASETS", "PUT_FORWARD"]
 
 OTHER_DATASETS = ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA")
 ALL_DATASETS = ("CocktailParty",) + OTHER_DATASETS
@@ -37,10 +36,6 @@ HEATMAP_ANYROOM = "beyond-anyroom"
 PUT_FORWARD = "beyond-affinity"
 #: SALSA's frames are 3 s apart and 18 people strong: every third one keeps training short.
 SALSA_STEP = 3
-#: The committed checkpoints (seq80 training parts of every dataset): the heatmap detector
-#: for rooms of any size and the put-forward pair-affinity detector.
-PRETRAINED = Path("ospace_lib") / "pretrained" / "anyroom.pt"
-PRETRAINED_AFFINITY = Path("ospace_lib") / "pretrained" / "affinity.pkl"
 LODO = {"CocktailParty": ("CocktailParty",), "CoffeeBreak": ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2"),
         "SALSA": ("SALSA",)}
 
@@ -57,33 +52,32 @@ def _parts(ds, split="seq80"):
     return train, list(ds.frames[p["val"]])
 
 
-def _write_groups(groups_for, ds, name, split, out, root, entry, parts_to_score, extra=lambda T: {}):
+def _write_groups(groups_for, ds, name, split, out, entry, parts_to_score, extra=lambda T: {}):
     """Write ``groups_for(T)`` (each frame's groups, decoded for T) and score the named parts."""
     entries = []
     for T, suffix in (("2/3", ""), ("1", "-T1")):
         pred = out / "preds" / f"{name}{suffix}-{split}-{ds.name.replace('/', '-')}.jsonl"
         write_predictions(pred, ds.frames, groups_for(T))
-        rel = pred.relative_to(root) if pred.is_relative_to(root) else pred
         for part, sl in parts_to_score:
-            e = entry(name + suffix, "model", ds.name, split, part, sl, rel, root)
+            e = entry(name + suffix, "model", ds.name, split, part, sl, pred)
             e["tuned_for"] = f"T={T}"
             e.update(extra(T))
             entries.append(e)
     return entries
 
 
-def _write(det, ds, name, split, out, root, entry, parts_to_score):
+def _write(det, ds, name, split, out, entry, parts_to_score):
     """Predict every frame of ``ds`` with both tuned decoders; score the named parts."""
     hms, props = det.predict_outputs(ds.frames, source=ds.name)
     return _write_groups(lambda T: det.decode_frames(ds.frames, hms, props, T),
-                         ds, name, split, out, root, entry, parts_to_score)
+                         ds, name, split, out, entry, parts_to_score)
 
 
-def _write_affinity(det, ds, name, split, out, root, entry, parts_to_score, cache=None):
+def _write_affinity(det, ds, name, split, out, entry, parts_to_score, cache=None):
     """As :func:`_write`, for an :class:`~ospace_lib.affinity.AffinityDetector` (each T's cut)."""
     probs = det.frame_probabilities(ds.frames, cache)
     return _write_groups(lambda T: det.predict_frames(ds.frames, T=T, probabilities=probs),
-                         ds, name, split, out, root, entry, parts_to_score,
+                         ds, name, split, out, entry, parts_to_score,
                          extra=lambda T: {"threshold": det.thresholds_[T]})
 
 
@@ -107,9 +101,11 @@ def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
     return AffinityDetector(seed=seed).fit(*_pooled(data)).save(PRETRAINED_PATH if path is None else path)
 
 
-def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0) -> list:
-    """Run every ``beyond-`` experiment; ``entry`` makes a results.json entry (see reproduce)."""
-    from .affinity import AffinityDetector, FeatureCache
+def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
+    """Run every ``beyond-`` experiment; ``entry`` makes a results.json entry from a written
+    prediction file (see reproduce). Unless ``quick``, rewrites both committed checkpoints."""
+    from .affinity import PRETRAINED_PATH, AffinityDetector, FeatureCache
+    from .anyroom import PRETRAINED_PATH as ANYROOM_PRETRAINED
     from .anyroom import AnyRoomConfig, fit_anyroom
     from .baselines.gcff import tune_gcff
     from .train import TrainConfig, fit
@@ -135,30 +131,30 @@ def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0
     if quick:
         cfg.epochs, cfg.patience = 3, 3
     det = fit(train, val, cp.extent, dataset_room_image(cp, train), cfg, progress=True, source=cp.name)
-    entries += _write(det, cp, "beyond-person-head", "seq80", out, root, entry, seq_parts)
+    entries += _write(det, cp, "beyond-person-head", "seq80", out, entry, seq_parts)
     stamp("beyond-person-head seq80", t)
 
     t = time.time()
     det = fit_anyroom(train, val, cfg_any, progress=True)
-    entries += _write(det, cp, "beyond-scene-cp", "seq80", out, root, entry, seq_parts)
+    entries += _write(det, cp, "beyond-scene-cp", "seq80", out, entry, seq_parts)
     stamp("beyond-scene-cp seq80", t)
 
     # --- the heatmap for rooms of any size: every dataset's training frames -------------
     t = time.time()
     det = fit_anyroom(*_pooled(data), cfg_any, progress=True)
-    entries += _write(det, cp, HEATMAP_ANYROOM, "seq80", out, root, entry, seq_parts)
+    entries += _write(det, cp, HEATMAP_ANYROOM, "seq80", out, entry, seq_parts)
     for n in OTHER_DATASETS:
         q = split_parts(len(data[n]), "seq80")
-        entries += _write(det, data[n], HEATMAP_ANYROOM, "seq80", out, root, entry,
+        entries += _write(det, data[n], HEATMAP_ANYROOM, "seq80", out, entry,
                           [("val", q["val"]), ("test", q["test"])])
     if not quick:
-        det.save(root / PRETRAINED)
+        det.save(ANYROOM_PRETRAINED)
     stamp(f"{HEATMAP_ANYROOM} seq80", t)
 
     # --- pair affinities: geometry alone, then with GCFF's co-memberships ----------------
     t = time.time()
     aff = AffinityDetector(gcff_grid=(), seed=seed, **aff_kw).fit(*_pooled(data), cache=cache)
-    entries += _write_affinity(aff, cp, "beyond-affinity-geometry", "seq80", out, root, entry, seq_parts, cache)
+    entries += _write_affinity(aff, cp, "beyond-affinity-geometry", "seq80", out, entry, seq_parts, cache)
     stamp("beyond-affinity-geometry seq80", t)
 
     # --- the put-forward model: every dataset's training frames ------------------------
@@ -167,14 +163,14 @@ def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0
         aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pooled(data, cp_split=split), cache=cache)
         sp = split_parts(len(cp), split)
         parts = seq_parts if split == "seq80" else [("val", sp["val"]), ("test", sp["test"])]
-        entries += _write_affinity(aff, cp, PUT_FORWARD, split, out, root, entry, parts, cache)
+        entries += _write_affinity(aff, cp, PUT_FORWARD, split, out, entry, parts, cache)
         if split == "seq80":
             for n in OTHER_DATASETS:
                 q = split_parts(len(data[n]), "seq80")
-                entries += _write_affinity(aff, data[n], PUT_FORWARD, "seq80", out, root, entry,
+                entries += _write_affinity(aff, data[n], PUT_FORWARD, "seq80", out, entry,
                                            [("val", q["val"]), ("test", q["test"])], cache)
             if not quick:
-                aff.save(root / PRETRAINED_AFFINITY)
+                aff.save(PRETRAINED_PATH)
         stamp(f"{PUT_FORWARD} {split}", t)
 
     # --- GCFF on SALSA: stride and mdl tuned on its training frames ----------------------
@@ -185,9 +181,8 @@ def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0
     g, _ = tune_gcff(tr)
     pred = out / "preds" / "gcff-tuned-SALSA.jsonl"
     write_predictions(pred, salsa.frames, g.predict(salsa.frames))
-    rel = pred.relative_to(root) if pred.is_relative_to(root) else pred
     for part, sl in (("all", slice(None)), ("val", q["val"]), ("test", q["test"])):
-        e = entry("gcff-tuned", "gcff", "SALSA", "all" if part == "all" else "seq80", part, sl, rel, root)
+        e = entry("gcff-tuned", "gcff", "SALSA", "all" if part == "all" else "seq80", part, sl, pred)
         e["params"] = {"stride": g.stride, "mdl": g.mdl}
         entries.append(e)
     stamp(f"GCFF tuned on SALSA's training frames ({g.stride} m, {g.mdl} m²)", t)
@@ -198,7 +193,7 @@ def beyond_runs(out: Path, root: Path, entry, quick: bool = False, seed: int = 0
         kept = [n for n in ALL_DATASETS if n not in names]
         aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pooled(data, kept), cache=cache)
         for n in names:
-            entries += _write_affinity(aff, data[n], "beyond-lodo", "all", out, root, entry, [("all", slice(None))], cache)
+            entries += _write_affinity(aff, data[n], "beyond-lodo", "all", out, entry, [("all", slice(None))], cache)
         stamp(f"beyond-lodo without {left}", t)
     return entries
 

@@ -223,10 +223,12 @@ class GroupDetector:
             from .affinity import AffinityDetector
 
             return AffinityDetector.pretrained()
-        path = Path(__file__).parent / "pretrained" / "anyroom.pt"
-        if not path.is_file():
-            raise FileNotFoundError(f"{path.name}: no pretrained checkpoint in this installation; run `make reproduce`")
-        return cls.load(path)
+        from .anyroom import PRETRAINED_PATH
+
+        if not PRETRAINED_PATH.is_file():
+            raise FileNotFoundError(f"{PRETRAINED_PATH.name}: no pretrained checkpoint in this installation; "
+                                    "run `make reproduce`")
+        return cls.load(PRETRAINED_PATH)
 
     @classmethod
     def load(cls, path) -> "GroupDetector":

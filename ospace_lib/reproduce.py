@@ -34,14 +34,24 @@ def _slug(name: str) -> str:
     return name.replace("/", "-")
 
 
-def _entry(name, method, dataset, split, part, sl, pred_file, root):
-    ds = load_dataset(dataset)
-    res = score_prediction_file(ds, root / pred_file, sl)
-    return {"name": name, "method": method, "dataset": dataset, "split": split, "part": part,
-            "frames": res["frames"], "pred_file": str(pred_file), "T=2/3": res["T=2/3"], "T=1": res["T=1"]}
+class _Entries:
+    """Makes results.json entries: scores a written prediction file on some frames of a
+    dataset (each dataset loaded once) and records the file relative to ``root``."""
+
+    def __init__(self, root: Path):
+        self.root = root
+        self._datasets = {}
+
+    def __call__(self, name, method, dataset, split, part, sl, pred_file: Path) -> dict:
+        if dataset not in self._datasets:
+            self._datasets[dataset] = load_dataset(dataset)
+        rel = pred_file.relative_to(self.root) if pred_file.is_relative_to(self.root) else pred_file
+        res = score_prediction_file(self._datasets[dataset], self.root / rel, sl)
+        return {"name": name, "method": method, "dataset": dataset, "split": split, "part": part,
+                "frames": res["frames"], "pred_file": str(rel), "T=2/3": res["T=2/3"], "T=1": res["T=1"]}
 
 
-def _gcff(out: Path, root: Path) -> list:
+def _gcff(out: Path, entry: _Entries) -> list:
     from .baselines.gcff import GCFF
     from .experiments import split_parts
 
@@ -59,16 +69,15 @@ def _gcff(out: Path, root: Path) -> list:
         groups = GCFF.for_dataset(ds).predict(ds.frames)
         pred = (out / "preds" / f"gcff-{_slug(name)}.jsonl")
         write_predictions(pred, ds.frames, groups)
-        rel = pred.relative_to(root) if pred.is_relative_to(root) else pred
-        entries.append(_entry("gcff", "gcff", name, "all", "all", slice(None), rel, root))
+        entries.append(entry("gcff", "gcff", name, "all", "all", slice(None), pred))
         parts = split_parts(len(ds), "seq80")
         for part in ("train", "val", "test"):
             sl = parts[part][0] if part == "train" else parts[part]
-            entries.append(_entry("gcff", "gcff", name, "seq80", part, sl, rel, root))
+            entries.append(entry("gcff", "gcff", name, "seq80", part, sl, pred))
         if name == "CocktailParty":
             for k in range(1, 6):
                 p = split_parts(len(ds), f"cv5-fold{k}")
-                entries.append(_entry("gcff", "gcff", name, f"cv5-fold{k}", "test", p["test"], rel, root))
+                entries.append(entry("gcff", "gcff", name, f"cv5-fold{k}", "test", p["test"], pred))
         _log(f"GCFF {name}: {len(ds)} frames in {time.time() - t:.1f} s")
     return entries
 
@@ -80,7 +89,7 @@ PAPER_VAL_F1 = {"T=2/3": 0.82, "T=1": 0.69}
 TUNED = (("2/3", ""), ("1", "-T1"))
 
 
-def _model_runs(out: Path, root: Path, quick: bool, seed: int, figures: dict) -> list:
+def _model_runs(out: Path, entry: _Entries, quick: bool, seed: int, figures: dict) -> list:
     """The paper's model, unweighted and weighted, on seq80; unweighted on the 5 folds."""
     from .experiments import dataset_room_image, split_parts
     from .train import TrainConfig, fit
@@ -106,11 +115,10 @@ def _model_runs(out: Path, root: Path, quick: bool, seed: int, figures: dict) ->
             groups = det.decode_frames(ds.frames, hms, props, T)
             pred = out / "preds" / f"{name}{suffix}-{split}.jsonl"
             write_predictions(pred, ds.frames, groups)
-            rel = pred.relative_to(root) if pred.is_relative_to(root) else pred
             scored = ("train", "val", "test") if split == "seq80" else ("val", "test")
             for part in scored:
                 sl = parts[part][0] if part == "train" else parts[part]
-                e = _entry(name + suffix, "model", "CocktailParty", split, part, sl, rel, root)
+                e = entry(name + suffix, "model", "CocktailParty", split, part, sl, pred)
                 e["tuned_for"] = f"T={T}"
                 entries.append(e)
         _log(f"[{i}/{len(runs)}] {name} {split}: done in {time.time() - t:.0f} s "
@@ -224,21 +232,26 @@ def render_markdown(results: dict) -> str:
 
 def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | None = None, seed: int = 0,
               models: bool = True, beyond: bool = True) -> dict:
-    """Run the experiments and write ``results.json``, ``results.md`` and ``preds/``."""
+    """Run the experiments and write ``results.json``, ``results.md`` and ``preds/``.
+
+    Prediction files are recorded relative to ``root`` (default: the working directory).
+    Unless ``quick``, the beyond-the-paper runs also rewrite the committed checkpoints in
+    ``ospace_lib/pretrained/``, wherever the command runs from."""
     root = Path.cwd() if root is None else Path(root)
     out = Path(out)
     if not out.is_absolute():
         out = root / out
     (out / "preds").mkdir(parents=True, exist_ok=True)
     t0 = time.time()
-    entries = _gcff(out, root)
+    entry = _Entries(root)
+    entries = _gcff(out, entry)
     figures = {}
     if models:
-        entries += _model_runs(out, root, quick, seed, figures)
+        entries += _model_runs(out, entry, quick, seed, figures)
     if beyond:
         from .beyond import beyond_runs
 
-        entries += beyond_runs(out, root, _entry, quick, seed)
+        entries += beyond_runs(out, entry, quick, seed)
     results = {"experiments": entries}
     # prediction files of experiments that no longer exist would only mislead
     written = {(root / e["pred_file"]).resolve() for e in entries}
