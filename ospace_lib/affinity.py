@@ -443,6 +443,11 @@ class AffinityDetector:
         state = read_checkpoint(path)
         if state is None:
             raise ValueError(f"{path}: not an ospace affinity checkpoint of version {CHECKPOINT_VERSION}")
+        return cls.from_state(state)
+
+    @classmethod
+    def from_state(cls, state: dict) -> "AffinityDetector":
+        """The detector of a checkpoint's state, as :func:`read_checkpoint` returns it."""
         det = cls(**state["params"])
         det.classifier_ = state["classifier"]
         det._forest = _Forest(det.classifier_)

@@ -243,8 +243,9 @@ class GroupDetector:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"{path}: checkpoint not found")
-        if read_checkpoint(path) is not None:
-            return AffinityDetector.load(path)
+        state = read_checkpoint(path)
+        if state is not None:
+            return AffinityDetector.from_state(state)
         try:
             s = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as e:
