@@ -88,7 +88,7 @@ def scene_offset(xy, canvas: float = CANVAS) -> np.ndarray:
     return canvas / 2 - (lo + hi) / 2
 
 
-def _pack(frames, D, max_people, source=""):
+def _pack(frames, max_people, source=""):
     """Padded arrays of positions, yaw, mask and group index (-1: not in a group)."""
     from .features import SlotError
 
@@ -181,8 +181,8 @@ def fit_anyroom(train_frames: Sequence, val_frames: Sequence, config: AnyRoomCon
     norm = Normalizer(mean=np.array([cfg.canvas / 2] * 2), std=np.array([4.0, 4.0]))
     nm, ns = torch.tensor(norm.mean, dtype=torch.float32), torch.tensor(norm.std, dtype=torch.float32)
 
-    tr = _pack(list(train_frames), cfg.D, cfg.max_people, "training frames")
-    va = _pack(list(val_frames), cfg.D, cfg.max_people, "validation frames")
+    tr = _pack(list(train_frames), cfg.max_people, "training frames")
+    va = _pack(list(val_frames), cfg.max_people, "validation frames")
     va_hm, _, _ = _targets(*va, grid_xy, cfg.D, cfg.sigma)
     va_x = _features(va[0], va[1], va[2], nm, ns)
 

@@ -19,7 +19,7 @@ def test_scene_offset_centres_the_people():
 def test_packed_targets_match_the_reference_heatmap(cocktail):
     grid = Grid((0, 0, 16, 16))
     frames = cocktail.frames[::37]
-    xy, yaw, mask, gid = _pack(frames, 0.7, 25)
+    xy, yaw, mask, gid = _pack(frames, 25)
     gxy = torch.from_numpy(grid.centres().reshape(-1, 2).astype(np.float32))
     hm, off, grp = _targets(xy, yaw, mask, gid, gxy, 0.7, 0.5)
     for k, f in enumerate(frames):
@@ -32,7 +32,7 @@ def test_packed_targets_match_the_reference_heatmap(cocktail):
 
 def test_augmentation_is_a_rigid_motion(cocktail):
     cfg = AnyRoomConfig(jitter_xy=0.0, jitter_yaw=0.0)
-    xy, yaw, mask, gid = _pack(cocktail.frames[:20], 0.7, 25)
+    xy, yaw, mask, gid = _pack(cocktail.frames[:20], 25)
     gen = torch.Generator().manual_seed(1)
     xy2, yaw2 = _augment(xy, yaw, mask, cfg, gen, torch.tensor([8.0, 8.0]))
     for k in range(20):
