@@ -61,7 +61,7 @@ def _test_frames(path, det, hms):
     import matplotlib.pyplot as plt
 
     from .datasets import load_dataset, seq_split
-    from .metrics import match_frame
+    from .metrics import score_frames
     from .ospace import frame_heatmap
 
     ds = load_dataset("CocktailParty")
@@ -70,9 +70,7 @@ def _test_frames(path, det, hms):
     scored = []
     for i in test:
         g = dec.groups(hms[i], ds[i])
-        c = match_frame(ds[i].groups, g)
-        f1 = 0 if c.precision + c.recall == 0 else 2 * c.precision * c.recall / (c.precision + c.recall)
-        scored.append((f1, i, g))
+        scored.append((score_frames([ds[i].groups], [g]).f1, i, g))
     scored.sort(key=lambda t: (t[0], t[1]))
     picks = [scored[-1], scored[-2], scored[0], scored[1]]
     fig, axes = plt.subplots(2, 4, figsize=(12, 6.5))
@@ -117,7 +115,7 @@ def _folds(path, results):
     plt.close(fig)
 
 
-def write_figures(results: dict, models: dict, folder: Path, root: Path | None = None) -> list:
+def write_figures(results: dict, models: dict, folder: Path) -> list:
     """Write the figures that the available results allow; returns their paths."""
     import matplotlib
 

@@ -261,7 +261,7 @@ def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | Non
             _log(f"removed {stale.name}: no experiment writes it any more")
     from .report_figures import write_figures
 
-    write_figures(results, figures, out / "figures", root)
+    write_figures(results, figures, out / "figures")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     md = render_markdown(results)
     (out / "results.md").write_text(md)
