@@ -60,13 +60,24 @@ def wrap_angle(a):
 
 def check_positions(xy, yaw) -> tuple[np.ndarray, np.ndarray]:
     """One frame's positions (P, 2) in metres and orientations (P,) in radians as float
-    arrays; a ValueError if their lengths differ or a value is not finite."""
-    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-    yaw = np.asarray(yaw, dtype=float).reshape(-1)
+    arrays; a ValueError if a value is not a finite number, if ``xy`` is not (P, 2) (a
+    transposed (2, P) array is refused, not silently reshaped) or the lengths differ.
+    An empty frame may be given as any empty arrays."""
+    try:
+        xy = np.asarray(xy, dtype=float)
+        yaw = np.asarray(yaw, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"positions and orientations must be numbers ({e})") from None
+    if xy.size == 0 and yaw.size == 0:
+        return np.zeros((0, 2)), np.zeros(0)
+    if xy.ndim != 2 or xy.shape[1] != 2:
+        raise ValueError(f"positions must have shape (P, 2), one (x, y) row a person; got {xy.shape}")
+    if yaw.ndim != 1:
+        raise ValueError(f"orientations must have shape (P,), one angle a person; got {yaw.shape}")
     if len(xy) != len(yaw):
         raise ValueError(f"{len(xy)} positions but {len(yaw)} orientations")
     if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(yaw))):
-        raise ValueError("positions and orientations must be finite")
+        raise ValueError("positions and orientations must be finite (no NaN or inf)")
     return xy, yaw
 
 
@@ -94,11 +105,12 @@ class Frame:
     groups: tuple | None = None
 
     def __post_init__(self):
+        xy, yaw = check_positions(self.xy, self.yaw)
         object.__setattr__(self, "ids", np.asarray(self.ids, dtype=np.int64).reshape(-1))
-        object.__setattr__(self, "xy", np.asarray(self.xy, dtype=float).reshape(-1, 2))
-        object.__setattr__(self, "yaw", wrap_angle(np.asarray(self.yaw, dtype=float).reshape(-1)))
-        if not (len(self.ids) == len(self.xy) == len(self.yaw)):
-            raise ValueError("ids, xy and yaw must have the same length")
+        object.__setattr__(self, "xy", xy)
+        object.__setattr__(self, "yaw", wrap_angle(yaw))
+        if len(self.ids) != len(xy):
+            raise ValueError(f"frame {self.timestamp!r}: {len(self.ids)} ids for {len(xy)} people")
 
     @property
     def n_people(self) -> int:

@@ -14,6 +14,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .datasets import check_positions
+
 __all__ = ["Grid", "transactional_points", "ospace_centres", "heatmap", "frame_heatmap", "fit_stride",
            "person_targets"]
 
@@ -75,8 +77,7 @@ class Grid:
 
 def transactional_points(xy, yaw, D: float) -> np.ndarray:
     """``xy + D * (cos yaw, sin yaw)`` for each person, shape (P, 2)."""
-    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-    yaw = np.asarray(yaw, dtype=float).reshape(-1)
+    xy, yaw = check_positions(xy, yaw)
     return xy + D * np.stack([np.cos(yaw), np.sin(yaw)], axis=-1)
 
 

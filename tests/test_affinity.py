@@ -79,6 +79,8 @@ def test_affinity_predict_contract_and_checkpoint(small_affinity, cocktail, tmp_
         small_affinity.predict(np.array([[0.0, np.nan], [1.0, 1.0]]), np.zeros(2))
     with pytest.raises(ValueError, match="3 positions but 2"):
         small_affinity.predict(np.zeros((3, 2)), np.zeros(2))
+    with pytest.raises(ValueError, match=r"shape \(P, 2\)"):
+        small_affinity.predict(f.xy.T[:, :3], f.yaw[:3])    # (2, 3): x row and y row, refused
     junk = tmp_path / "junk.pkl"
     junk.write_bytes(b"not a checkpoint at all")
     with pytest.raises(ValueError, match="junk.pkl"):

@@ -3,7 +3,7 @@ import pytest
 import scipy.io as sio
 
 from ospace_lib.datasets import (DatasetError, Frame, find_dataset, load_dataset, seq_split,
-                                 sequential_folds, wrap_angle)
+                                 check_positions, sequential_folds, wrap_angle)
 
 
 def test_cocktail_party_as_published(cocktail):
@@ -200,3 +200,23 @@ def test_frame_validation():
     # an annotated member without features (as in Cocktail Party) is skipped
     g = Frame(timestamp=0, ids=[1, 2], xy=np.zeros((2, 2)), yaw=[0, 0], groups=((1, 2, 9),))
     assert g.group_labels().tolist() == [0, 0]
+
+
+def test_positions_are_checked_not_reshaped():
+    xy = np.array([[0.0, 1.0], [2.0, 3.0], [4.0, 5.0]])
+    got, yaw = check_positions(xy.tolist(), [0, 1, 2])
+    assert got.shape == (3, 2) and np.array_equal(got, xy) and yaw.dtype == float
+    assert check_positions([], [])[0].shape == (0, 2)
+    # a transposed (2, P) array has as many numbers as (P, 2): it must be refused, not reshaped
+    for bad_xy, bad_yaw, match in [(xy.T, [0, 1, 2], r"shape \(P, 2\).*\(2, 3\)"),
+                                   (np.zeros((3, 3)), [0, 1, 2], r"shape \(P, 2\)"),
+                                   (xy, np.zeros((3, 1)), r"orientations must have shape \(P,\)"),
+                                   (xy, [0, 1], "3 positions but 2 orientations"),
+                                   (xy, [0, np.nan, 2], "finite"),
+                                   ([["a", 1]], [0], "must be numbers")]:
+        with pytest.raises(ValueError, match=match):
+            check_positions(bad_xy, bad_yaw)
+    with pytest.raises(ValueError, match=r"shape \(P, 2\)"):
+        Frame(timestamp=0, ids=[1, 2, 3], xy=xy.T, yaw=[0, 0, 0])
+    with pytest.raises(ValueError, match="frame 7: 2 ids for 3 people"):
+        Frame(timestamp=7, ids=[1, 2], xy=xy, yaw=[0, 0, 0])

@@ -56,6 +56,7 @@ from typing import Iterable
 
 import numpy as np
 
+from ..datasets import check_positions
 from ..groups import labels_to_groups
 
 __all__ = ["GCFF", "tune_gcff", "labels_to_groups", "MAX_EXACT_LABELS", "SOLVERS"]
@@ -203,7 +204,7 @@ class GCFF:
             there are more than :data:`MAX_EXACT_LABELS` people.
         """
         if validate:
-            xy, yaw = _check_xy_yaw(xy, yaw)
+            xy, yaw = check_positions(xy, yaw)
         seg = self._segment(xy, yaw).tolist()
         # renumber in order of first appearance
         first = {}
@@ -278,25 +279,6 @@ class GCFF:
             if not changed:
                 break
         return np.asarray(seg, dtype=np.int64)
-
-
-def _check_xy_yaw(xy, yaw):
-    try:
-        xy = np.asarray(xy, dtype=float)
-        yaw = np.asarray(yaw, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"xy and yaw must be numeric arrays ({e})") from None
-    if xy.size == 0 and yaw.size == 0:
-        return np.zeros((0, 2)), np.zeros(0)
-    if xy.ndim != 2 or xy.shape[1] != 2:
-        raise ValueError(f"xy must have shape (P, 2), got {xy.shape}")
-    if yaw.ndim != 1 or len(yaw) != len(xy):
-        raise ValueError(f"yaw must have shape ({len(xy)},) to match xy, got {yaw.shape}")
-    if not np.all(np.isfinite(xy)):
-        raise ValueError("xy contains non-finite values (NaN or inf)")
-    if not np.all(np.isfinite(yaw)):
-        raise ValueError("yaw contains non-finite values (NaN or inf)")
-    return xy, yaw
 
 
 def _costs(prop, pos, centres, h):
