@@ -59,7 +59,8 @@ def _gcff_models(grid: tuple, max_iter: int) -> tuple:
     return tuple(GCFF(stride=s, mdl=m, max_iter=max_iter) for s, m in grid)
 
 
-def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10, *,
+                  validate: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Features of every pair of people in one frame.
 
     Parameters
@@ -72,6 +73,9 @@ def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10) -> tuple[np
         GCFF settings whose co-membership indicators are appended (see :data:`FEATURES`).
     gcff_iter : int, default 10
         GCFF's ``max_iter`` for them (assignment solves, each followed by moving the centres).
+    validate : bool, default True
+        Check shapes and finiteness first (:func:`~ospace_lib.datasets.check_positions`);
+        ``False`` only for arrays that check already returned.
 
     Returns
     -------
@@ -79,7 +83,8 @@ def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10) -> tuple[np
     i, j : ndarray of int
         The pair of each row (``i < j``).
     """
-    xy, yaw = check_positions(xy, yaw)
+    if validate:
+        xy, yaw = check_positions(xy, yaw)
     P = len(xy)
     i, j = np.triu_indices(P, 1)
     if len(i) == 0:
@@ -112,6 +117,11 @@ def pair_targets(frame) -> np.ndarray:
     lab = frame.group_labels()
     i, j = np.triu_indices(frame.n_people, 1)
     return ((lab[i] == lab[j]) & (lab[i] >= 0)).astype(int)
+
+
+def _cut(frames, probabilities, threshold: float) -> list:
+    """Each frame's groups: its average-linkage tree cut at ``threshold``."""
+    return [labels_to_groups(f.ids, average_link(f.n_people, p, threshold)) for f, p in zip(frames, probabilities)]
 
 
 def average_link(n: int, prob, threshold: float) -> np.ndarray:
@@ -322,8 +332,7 @@ class AffinityDetector:
         probs = self.frame_probabilities(frames, cache)
         table = {"2/3": {}, "1": {}}
         for thr in THRESHOLDS:
-            pred = [labels_to_groups(f.ids, average_link(f.n_people, p, thr)) for f, p in zip(frames, probs)]
-            s = score_both(truth, pred)
+            s = score_both(truth, _cut(frames, probs, thr))
             for T in table:
                 table[T][float(thr)] = s[f"T={T}"].f1
         for T, sc in table.items():
@@ -365,9 +374,13 @@ class AffinityDetector:
 
     def predict_labels(self, xy, yaw, T: str | None = None) -> np.ndarray:
         """Cluster labels (P,) of one frame; people alone have a label of their own."""
-        xy, yaw = check_positions(xy, yaw)
-        thr = self.thresholds_[T or self.T]
-        return average_link(len(xy), self.pair_probabilities(xy, yaw), thr)
+        return self._labels(*check_positions(xy, yaw), T)
+
+    def _labels(self, xy, yaw, T=None) -> np.ndarray:
+        """:meth:`predict_labels` of arrays :func:`check_positions` already returned."""
+        self._fitted()
+        X = pair_features(xy, yaw, self.gcff_grid, self.gcff_iter, validate=False)[0]
+        return average_link(len(xy), self._probabilities(X), self.thresholds_[T or self.T])
 
     def predict_groups(self, frame, T: str | None = None) -> list[tuple[int, ...]]:
         """Detected groups (two or more people, as tuples of ids) of one frame."""
@@ -384,8 +397,7 @@ class AffinityDetector:
         frames = list(frames)
         if probabilities is None:
             probabilities = self.frame_probabilities(frames)
-        thr = self.thresholds_[T or self.T]
-        return [labels_to_groups(f.ids, average_link(f.n_people, p, thr)) for f, p in zip(frames, probabilities)]
+        return _cut(frames, probabilities, self.thresholds_[T or self.T])
 
     def predict(self, xy, yaw, room=None) -> dict:
         """Groups in one frame, the same contract as :meth:`ospace_lib.GroupDetector.predict`.
@@ -406,7 +418,7 @@ class AffinityDetector:
         members' o-space proposals, ``stride`` metres in front of them.
         """
         xy, yaw = check_positions(xy, yaw)
-        raw = self.predict_labels(xy, yaw)
+        raw = self._labels(xy, yaw)
         groups = [list(g) for g in labels_to_groups(np.arange(len(xy)), raw)]
         labels = np.full(len(xy), -1, dtype=int)
         prop = xy + self.stride * np.c_[np.cos(yaw), np.sin(yaw)]
