@@ -163,17 +163,16 @@ class GroupDetector:
         0..P-1, two or more each), ``centres`` (G, 2) o-space centres in metres, one per
         group, and ``heatmap`` (ny, nx).
         """
-        from .datasets import Frame, check_positions
+        from .datasets import Frame
 
-        xy, yaw = check_positions(xy, yaw)
-        f = Frame(timestamp=0, ids=np.arange(len(xy)), xy=xy, yaw=yaw)
+        f = Frame(timestamp=0, ids=np.arange(np.size(yaw)), xy=xy, yaw=yaw)  # checks xy and yaw first
         hms, props = self.predict_outputs([f], room)
         hm = hms[0]
         (g,) = self.to_canvas([f])
         p = None if props is None else self.to_canvas_points([f], props)[0]
         lab, centres = self.decoder.decode(hm, g.xy, g.yaw, p)
-        centres = centres - (g.xy[0] - f.xy[0] if len(xy) else 0.0)  # back to room coordinates
-        groups = [list(g) for g in labels_to_groups(np.arange(len(xy)), lab)]
+        centres = centres - (g.xy[0] - f.xy[0] if f.n_people else 0.0)  # back to room coordinates
+        groups = [list(g) for g in labels_to_groups(np.arange(f.n_people), lab)]
         # centres in the order of the groups
         order = [int(lab[g[0]]) for g in groups]
         return {"labels": lab, "groups": groups, "centres": centres[order].reshape(-1, 2), "heatmap": hm}
