@@ -47,9 +47,8 @@ def cmd_predict(args):
     elif args.method == "model":
         if not args.model:
             raise CliError("--method model needs --model CKPT")
-        from .detector import GroupDetector
-
         from .affinity import AffinityDetector
+        from .detector import GroupDetector
 
         det = GroupDetector.load(args.model)
         if isinstance(det, AffinityDetector):  # pair affinities: no room, no grid
