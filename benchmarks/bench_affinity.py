@@ -25,7 +25,7 @@ def _time_frames(det, frames):
 
 def main():
     from ospace_lib import GroupDetector, load_dataset
-    from ospace_lib.affinity import PRETRAINED_PATH
+    from ospace_lib.beyond.affinity import PRETRAINED_PATH
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--model", default=str(PRETRAINED_PATH))

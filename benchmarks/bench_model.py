@@ -24,7 +24,7 @@ def main():
 
     from ospace_lib.datasets import load_dataset, seq_split
     from ospace_lib.detector import GroupDetector
-    from ospace_lib.experiments import dataset_room_image
+    from ospace_lib.experiments.splits import dataset_room_image
     from ospace_lib.train import TrainConfig, fit
 
     ds = load_dataset("CocktailParty")

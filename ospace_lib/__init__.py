@@ -10,7 +10,7 @@ one an :class:`AffinityDetector` (``GroupDetector.load`` reads both).
 """
 
 from .datasets import Dataset, DatasetError, Frame, find_dataset, load_dataset, seq_split, sequential_folds
-from .affinity import AffinityDetector
+from .beyond.affinity import AffinityDetector
 from .detector import GroupDetector
 from .metrics import f1_at, score_both, score_frames
 

@@ -47,7 +47,7 @@ def cmd_predict(args):
     elif args.method == "model":
         if not args.model:
             raise CliError("--method model needs --model CKPT")
-        from .affinity import AffinityDetector
+        from .beyond.affinity import AffinityDetector
         from .detector import GroupDetector
 
         det = GroupDetector.load(args.model)
@@ -82,14 +82,14 @@ def cmd_train(args):
 
 
 def cmd_pretrain(args):
-    from .beyond import build_pretrained
+    from .experiments.beyond import build_pretrained
 
     path = build_pretrained(None if args.out is None else Path(args.out))
     print(f"wrote {path}", file=sys.stderr)
 
 
 def cmd_reproduce(args):
-    from .reproduce import reproduce
+    from .experiments.reproduce import reproduce
 
     reproduce(out=Path(args.out), quick=args.quick, beyond=not args.paper_only)
 

@@ -21,6 +21,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .validation import check_positions, wrap_angle
+
 __all__ = [
     "DatasetError",
     "Frame",
@@ -49,36 +51,6 @@ KNOWN_DATASETS = {
 
 class DatasetError(ValueError):
     """A dataset file is missing, malformed or inconsistent (the message says where)."""
-
-
-def wrap_angle(a):
-    """Wrap angles (radians) to the interval (-pi, pi]."""
-    a = np.asarray(a, dtype=float)
-    w = np.mod(a + np.pi, 2 * np.pi) - np.pi  # [-pi, pi)
-    return np.where(w <= -np.pi, w + 2 * np.pi, w)
-
-
-def check_positions(xy, yaw) -> tuple[np.ndarray, np.ndarray]:
-    """One frame's positions (P, 2) in metres and orientations (P,) in radians as float
-    arrays; a ValueError if a value is not a finite number, if ``xy`` is not (P, 2) (a
-    transposed (2, P) array is refused, not silently reshaped) or the lengths differ.
-    An empty frame may be given as any empty arrays."""
-    try:
-        xy = np.asarray(xy, dtype=float)
-        yaw = np.asarray(yaw, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"positions and orientations must be numbers ({e})") from None
-    if xy.size == 0 and yaw.size == 0:
-        return np.zeros((0, 2)), np.zeros(0)
-    if xy.ndim != 2 or xy.shape[1] != 2:
-        raise ValueError(f"positions must have shape (P, 2), one (x, y) row a person; got {xy.shape}")
-    if yaw.ndim != 1:
-        raise ValueError(f"orientations must have shape (P,), one angle a person; got {yaw.shape}")
-    if len(xy) != len(yaw):
-        raise ValueError(f"{len(xy)} positions but {len(yaw)} orientations")
-    if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(yaw))):
-        raise ValueError("positions and orientations must be finite (no NaN or inf)")
-    return xy, yaw
 
 
 @dataclass(frozen=True, eq=False)

@@ -83,7 +83,7 @@ class GroupDetector:
         return bool(self.config.get("scene_centred"))
 
     def _offsets(self, frames) -> list:
-        from .anyroom import scene_offset
+        from .ospace import scene_offset
 
         return [scene_offset(f.xy, self.grid.extent[2]) for f in frames]
 
@@ -219,10 +219,10 @@ class GroupDetector:
         if kind not in ("affinity", "heatmap"):
             raise ValueError(f"kind must be one of ['affinity', 'heatmap'], got {kind!r}")
         if kind == "affinity":
-            from .affinity import AffinityDetector
+            from .beyond.affinity import AffinityDetector
 
             return AffinityDetector.pretrained()
-        from .anyroom import PRETRAINED_PATH
+        from .beyond.anyroom import PRETRAINED_PATH
 
         if not PRETRAINED_PATH.is_file():
             raise FileNotFoundError(f"{PRETRAINED_PATH.name}: no pretrained checkpoint in this installation; "
@@ -237,7 +237,7 @@ class GroupDetector:
         detector ``make reproduce`` puts forward) loads too and is returned as that class,
         which answers :meth:`predict` with the same contract.
         """
-        from .affinity import AffinityDetector, read_checkpoint
+        from .beyond.affinity import AffinityDetector, read_checkpoint
 
         path = Path(path)
         if not path.is_file():

@@ -14,10 +14,10 @@ from typing import Sequence
 
 import numpy as np
 
-from .datasets import check_positions
+from .validation import check_positions
 
 __all__ = ["Grid", "transactional_points", "ospace_centres", "heatmap", "frame_heatmap", "fit_stride",
-           "person_targets"]
+           "person_targets", "scene_offset"]
 
 
 @dataclass(frozen=True)
@@ -152,3 +152,18 @@ def person_targets(frame, D: float) -> tuple[np.ndarray, np.ndarray]:
                 off[pos[m]] = c - frame.xy[pos[m]]
                 grouped[pos[m]] = True
     return off, grouped
+
+
+def scene_offset(xy, canvas: float) -> np.ndarray:
+    """The shift that puts the middle of the people's bounding box at the canvas centre.
+
+    Raises ValueError when the people do not fit on the canvas.
+    """
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    if len(xy) == 0:
+        return np.zeros(2)
+    lo, hi = xy.min(0), xy.max(0)
+    if np.any(hi - lo > canvas - 1.0):
+        raise ValueError(f"the people span {np.round(hi - lo, 1).tolist()} m, more than the "
+                         f"{canvas:g} m canvas (less a 0.5 m margin) of this detector")
+    return canvas / 2 - (lo + hi) / 2

@@ -232,7 +232,7 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
 def train_cli(args) -> None:
     """``python -m ospace_lib train ...``: see :mod:`ospace_lib.cli`."""
     from .datasets import load_dataset, seq_split
-    from .experiments import dataset_room_image, split_parts
+    from .experiments.splits import dataset_room_image, split_parts
 
     if len(args.data) != 1:
         raise ValueError("training on several rooms at once is not supported yet: give one --data")

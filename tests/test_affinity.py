@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from ospace_lib import GroupDetector
-from ospace_lib.affinity import FEATURES, AffinityDetector, average_link, pair_features, pair_targets
+from ospace_lib.beyond.affinity import FEATURES, AffinityDetector, average_link, pair_features, pair_targets
 from ospace_lib.datasets import seq_split
 from ospace_lib.metrics import f1_at
 

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 import torch
 
-from ospace_lib.anyroom import AnyRoomConfig, _augment, _pack, _targets, fit_anyroom, scene_offset
+from ospace_lib.beyond.anyroom import AnyRoomConfig, _augment, _pack, _targets, fit_anyroom
+from ospace_lib.ospace import scene_offset
 from ospace_lib.datasets import Frame, seq_split
 from ospace_lib.detector import GroupDetector
 from ospace_lib.ospace import Grid, frame_heatmap, person_targets
@@ -23,7 +24,7 @@ def test_packed_targets_match_the_reference_heatmap(cocktail):
     gxy = torch.from_numpy(grid.centres().reshape(-1, 2).astype(np.float32))
     hm, off, grp = _targets(xy, yaw, mask, gid, gxy, 0.7, 0.5)
     for k, f in enumerate(frames):
-        placed = f.replace(xy=f.xy + scene_offset(f.xy))
+        placed = f.replace(xy=f.xy + scene_offset(f.xy, 16.0))
         assert np.allclose(hm[k].numpy().reshape(32, 32), frame_heatmap(placed, grid, 0.7), atol=1e-5)
         o, g = person_targets(placed, 0.7)
         assert np.allclose(off[k, : f.n_people].numpy(), o, atol=1e-5)

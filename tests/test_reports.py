@@ -7,7 +7,7 @@ import pytest
 
 from ospace_lib.datasets import load_dataset
 from ospace_lib.predictions import score_prediction_file
-from ospace_lib.reproduce import render_markdown
+from ospace_lib.experiments.reproduce import render_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "reports" / "results.json"
@@ -52,7 +52,7 @@ def test_every_prediction_file_belongs_to_an_entry(results):
 
 
 def test_the_put_forward_model_has_every_required_part(results):
-    from ospace_lib.beyond import PUT_FORWARD
+    from ospace_lib.experiments.beyond import PUT_FORWARD
 
     ex = results["experiments"]
     have = {(e["name"], e["split"], e["part"]) for e in ex if e["dataset"] == "CocktailParty"}

@@ -56,7 +56,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ..datasets import check_positions
+from ..validation import check_positions
 from ..groups import labels_to_groups
 
 __all__ = ["GCFF", "tune_gcff", "labels_to_groups", "MAX_EXACT_LABELS", "SOLVERS"]

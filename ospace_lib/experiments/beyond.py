@@ -22,9 +22,9 @@ import sys
 import time
 from pathlib import Path
 
-from .datasets import load_dataset
-from .experiments import dataset_room_image, split_parts
-from .predictions import write_predictions
+from ..datasets import load_dataset
+from .splits import dataset_room_image, split_parts
+from ..predictions import write_predictions
 
 __all__ = ["beyond_runs", "beyond_markdown", "build_pretrained", "OTHER_DATASETS", "PUT_FORWARD"]
 
@@ -95,7 +95,7 @@ def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
     """Train the put-forward detector on the seq80 training parts of every dataset (cut
     tuned on their validation parts) and save it, by default as the committed checkpoint
     (:data:`ospace_lib.affinity.PRETRAINED_PATH`)."""
-    from .affinity import PRETRAINED_PATH, AffinityDetector
+    from ..beyond.affinity import PRETRAINED_PATH, AffinityDetector
 
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     return AffinityDetector(seed=seed).fit(*_pooled(data)).save(PRETRAINED_PATH if path is None else path)
@@ -104,11 +104,11 @@ def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
 def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
     """Run every ``beyond-`` experiment; ``entry`` makes a results.json entry from a written
     prediction file (see reproduce). Unless ``quick``, rewrites both committed checkpoints."""
-    from .affinity import PRETRAINED_PATH, AffinityDetector, FeatureCache
-    from .anyroom import PRETRAINED_PATH as ANYROOM_PRETRAINED
-    from .anyroom import AnyRoomConfig, fit_anyroom
-    from .baselines.gcff import tune_gcff
-    from .train import TrainConfig, fit
+    from ..beyond.affinity import PRETRAINED_PATH, AffinityDetector, FeatureCache
+    from ..beyond.anyroom import PRETRAINED_PATH as ANYROOM_PRETRAINED
+    from ..beyond.anyroom import AnyRoomConfig, fit_anyroom
+    from ..baselines.gcff import tune_gcff
+    from ..train import TrainConfig, fit
 
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     cp = data["CocktailParty"]

@@ -13,8 +13,8 @@ import sys
 import time
 from pathlib import Path
 
-from .datasets import KNOWN_DATASETS, DatasetError, load_dataset
-from .predictions import score_prediction_file, write_predictions
+from ..datasets import KNOWN_DATASETS, DatasetError, load_dataset
+from ..predictions import score_prediction_file, write_predictions
 
 __all__ = ["reproduce", "render_markdown", "PUBLISHED_GCFF"]
 
@@ -52,8 +52,8 @@ class _Entries:
 
 
 def _gcff(out: Path, entry: _Entries) -> list:
-    from .baselines.gcff import GCFF
-    from .experiments import split_parts
+    from ..baselines.gcff import GCFF
+    from .splits import split_parts
 
     entries = []
     for name in KNOWN_DATASETS:
@@ -91,8 +91,8 @@ TUNED = (("2/3", ""), ("1", "-T1"))
 
 def _model_runs(out: Path, entry: _Entries, quick: bool, seed: int, figures: dict) -> list:
     """The paper's model, unweighted and weighted, on seq80; unweighted on the 5 folds."""
-    from .experiments import dataset_room_image, split_parts
-    from .train import TrainConfig, fit
+    from .splits import dataset_room_image, split_parts
+    from ..train import TrainConfig, fit
 
     ds = load_dataset("CocktailParty")
     runs = [("paper-unweighted", "seq80", False), ("paper-weighted", "seq80", True)]
@@ -259,7 +259,7 @@ def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | Non
         if stale.resolve() not in written:
             stale.unlink()
             _log(f"removed {stale.name}: no experiment writes it any more")
-    from .report_figures import write_figures
+    from .figures import write_figures
 
     write_figures(results, figures, out / "figures")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")

@@ -27,10 +27,10 @@ from typing import Sequence
 
 import numpy as np
 
-from .baselines.gcff import GCFF
-from .datasets import check_positions
-from .groups import labels_to_groups
-from .metrics import score_both
+from ..baselines.gcff import GCFF
+from ..validation import check_positions
+from ..groups import labels_to_groups
+from ..metrics import score_both
 
 __all__ = ["pair_features", "pair_targets", "average_link", "AffinityDetector", "FeatureCache", "FEATURES",
            "GCFF_GRID", "CHECKPOINT_KIND", "PRETRAINED_PATH"]
@@ -50,7 +50,7 @@ CHECKPOINT_VERSION = 1
 MAGIC = b"ospace-affinity-checkpoint\n"
 THRESHOLDS = tuple(np.round(np.arange(0.1, 0.91, 0.05), 2))
 #: The committed detector (``python -m ospace_lib pretrain`` and ``make reproduce`` rebuild it).
-PRETRAINED_PATH = Path(__file__).parent / "pretrained" / "affinity.pkl"
+PRETRAINED_PATH = Path(__file__).parents[1] / "pretrained" / "affinity.pkl"
 
 
 @functools.lru_cache(maxsize=16)

@@ -29,18 +29,18 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from .detector import GroupDetector
-from .features import MAX_PEOPLE, N_BUCKETS, Normalizer
-from .model import OSpaceNet
-from .ospace import Grid, fit_stride
-from .train import EarlyStopping, _person_loss, set_seed, tune_decoders
+from ..detector import GroupDetector
+from ..features import MAX_PEOPLE, N_BUCKETS, Normalizer
+from ..model import OSpaceNet
+from ..ospace import Grid, fit_stride, scene_offset
+from ..train import EarlyStopping, _person_loss, set_seed, tune_decoders
 
-__all__ = ["AnyRoomConfig", "fit_anyroom", "scene_offset", "CANVAS", "PRETRAINED_PATH"]
+__all__ = ["AnyRoomConfig", "fit_anyroom", "CANVAS", "PRETRAINED_PATH"]
 
 #: Side of the square canvas (metres).
 CANVAS = 16.0
 #: The committed detector for rooms of any size (``make reproduce`` rebuilds it).
-PRETRAINED_PATH = Path(__file__).parent / "pretrained" / "anyroom.pt"
+PRETRAINED_PATH = Path(__file__).parents[1] / "pretrained" / "anyroom.pt"
 
 
 @dataclass
@@ -73,24 +73,9 @@ class AnyRoomConfig:
     max_people: int = MAX_PEOPLE
 
 
-def scene_offset(xy, canvas: float = CANVAS) -> np.ndarray:
-    """The shift that puts the middle of the people's bounding box at the canvas centre.
-
-    Raises ValueError when the people do not fit on the canvas.
-    """
-    xy = np.asarray(xy, float).reshape(-1, 2)
-    if len(xy) == 0:
-        return np.zeros(2)
-    lo, hi = xy.min(0), xy.max(0)
-    if np.any(hi - lo > canvas - 1.0):
-        raise ValueError(f"the people span {np.round(hi - lo, 1).tolist()} m, more than the "
-                         f"{canvas:g} m canvas (less a 0.5 m margin) of this detector")
-    return canvas / 2 - (lo + hi) / 2
-
-
 def _pack(frames, max_people, source=""):
     """Padded arrays of positions, yaw, mask and group index (-1: not in a group)."""
-    from .features import SlotError
+    from ..features import SlotError
 
     n = len(frames)
     p = max(1, max(f.n_people for f in frames))
@@ -103,7 +88,7 @@ def _pack(frames, max_people, source=""):
     mask = np.zeros((n, p), bool)
     gid = np.full((n, p), -1, np.int64)
     for k, f in enumerate(frames):
-        xy[k, : f.n_people] = f.xy + scene_offset(f.xy)
+        xy[k, : f.n_people] = f.xy + scene_offset(f.xy, CANVAS)
         yaw[k, : f.n_people] = f.yaw
         mask[k, : f.n_people] = True
         pos = {int(i): j for j, i in enumerate(f.ids)}

@@ -37,7 +37,7 @@ def draw_frame(ax, frame, groups=None, grid=None, hm=None, title=""):
 def _multigroup_share(path):
     import matplotlib.pyplot as plt
 
-    from .datasets import load_dataset, seq_split
+    from ..datasets import load_dataset, seq_split
 
     ds = load_dataset("CocktailParty")
     multi = np.array([len(f.conversational_groups) > 1 for f in ds], float)
@@ -60,9 +60,9 @@ def _multigroup_share(path):
 def _test_frames(path, det, hms):
     import matplotlib.pyplot as plt
 
-    from .datasets import load_dataset, seq_split
-    from .metrics import score_frames
-    from .ospace import frame_heatmap
+    from ..datasets import load_dataset, seq_split
+    from ..metrics import score_frames
+    from ..ospace import frame_heatmap
 
     ds = load_dataset("CocktailParty")
     test = range(*seq_split(len(ds))["test"].indices(len(ds)))

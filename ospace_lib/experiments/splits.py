@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from .datasets import seq_split, sequential_folds
+from ..datasets import seq_split, sequential_folds
 
 __all__ = ["split_parts", "dataset_room_image", "ROOM_PX_PER_M"]
 
@@ -33,6 +33,6 @@ def split_parts(n: int, split: str) -> dict:
 def dataset_room_image(dataset, train_frames, px_per_m: float = ROOM_PX_PER_M):
     """The overhead map of a dataset's room: walls on its extent, and the floor nobody
     stands on in the training frames (see :func:`ospace_lib.room.cocktail_party_room`)."""
-    from .room import cocktail_party_room, render_map
+    from ..room import cocktail_party_room, render_map
 
     return render_map(cocktail_party_room(list(train_frames), dataset.extent), px_per_m)
