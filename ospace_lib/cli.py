@@ -43,20 +43,19 @@ def cmd_predict(args):
         mdl = args.mdl if args.mdl is not None else ds.mdl
         if stride is None or mdl is None:
             raise CliError(f"{ds.name} has no published GCFF parameters (settings_gc.mat); give --stride and --mdl")
-        groups = GCFF(stride=stride, mdl=mdl).predict(ds.frames)
+        groups = GCFF(stride=stride, mdl=mdl).predict_frames(ds.frames)
     elif args.method == "model":
         if not args.model:
-            raise CliError("--method model needs --model CKPT")
-        from .beyond.affinity import AffinityDetector
-        from .detector import GroupDetector
+            raise CliError("--method model needs --model CKPT (a checkpoint file or a pretrained name)")
+        from .registry import WEIGHTS, load, pretrained
 
-        det = GroupDetector.load(args.model)
-        if isinstance(det, AffinityDetector):  # pair affinities: no room, no grid
-            groups = det.predict_frames(ds.frames, T=args.tuned_for)
+        if not Path(args.model).exists() and args.model in WEIGHTS:
+            det = pretrained(args.model)
         else:
-            if args.tuned_for:
-                det.use_decoder(args.tuned_for)
-            groups = det.predict_frames(ds.frames, room_extent=ds.extent)
+            det = load(args.model)
+        if args.tuned_for:
+            det.T = args.tuned_for
+        groups = det.predict_frames(ds)
     else:  # argparse restricts choices
         raise CliError(f"unknown method {args.method!r}")
     write_predictions(args.out, ds.frames, groups)
@@ -108,7 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--out", required=True, help="output .jsonl file")
     pr.add_argument("--stride", type=float, help="GCFF stride in metres (default: the dataset's own)")
     pr.add_argument("--mdl", type=float, help="GCFF label cost in square metres (default: the dataset's own)")
-    pr.add_argument("--model", help="checkpoint for --method model (heatmap or pair-affinity detector)")
+    pr.add_argument("--model", help="--method model: a checkpoint of any detector, or a pretrained name "
+                                    "(affinity, anyroom)")
     pr.add_argument("--tuned-for", choices=["2/3", "1"], default=None,
                     help="--method model: decode with the settings tuned for F1 at this T (default: the checkpoint's)")
     pr.add_argument("--angle", choices=["head", "body"], default="head", help="SALSA: which orientation")
@@ -133,7 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.set_defaults(func=cmd_train)
 
     pt = sub.add_parser("pretrain", help="rebuild the committed pair-affinity detector (under a minute)")
-    pt.add_argument("--out", help="checkpoint to write (default: the committed ospace_lib/pretrained/affinity.pkl)")
+    pt.add_argument("--out", help="checkpoint to write (default: the committed ospace_lib/pretrained/affinity.npz)")
     pt.set_defaults(func=cmd_pretrain)
 
     r = sub.add_parser("reproduce", help="run every experiment and write reports/")

@@ -3,12 +3,15 @@
 :class:`GroupDetector` is what training returns and what a checkpoint holds: the
 network weights, the x/y normalisation, the room encoder's PCA and the room vectors of
 the training room (and its flips), the o-space stride ``D``, the person stride, the
-tuned decoding parameters and the grid. Load one with :meth:`GroupDetector.load` and call
-:meth:`GroupDetector.predict` on one frame (metres, radians).
+decoding parameters tuned for each T and the grid. It answers the library's detector
+contract (:mod:`ospace_lib.detection`): ``predict(xy, yaw)`` on one frame (metres,
+radians), ``predict_frames(frames)``, ``det.T`` to switch between the decoders tuned for
+T=2/3 and T=1. Load a checkpoint with :func:`ospace_lib.load`.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
@@ -16,41 +19,30 @@ from typing import Sequence
 import numpy as np
 import torch
 
+from .augment import FLIPS, flip_name
+from .checkpoint import CheckpointError, read_checkpoint, require, write_checkpoint
 from .decode import Decoder
-from .groups import labels_to_groups
+from .detection import T_KEYS, Detection, Detector, as_frames
 from .features import MAX_PEOPLE, Normalizer, encode_scenes
 from .model import OSpaceNet, RoomEncoder
-from .ospace import Grid
+from .ospace import Grid, scene_offset
 
-__all__ = ["GroupDetector", "CHECKPOINT_VERSION"]
+__all__ = ["GroupDetector", "CHECKPOINT_KIND"]
 
-CHECKPOINT_VERSION = 1
+#: The ``kind`` in a heatmap detector's checkpoint manifest.
+CHECKPOINT_KIND = "ospace-heatmap"
 _ORIGINAL = (False, False)
 
 
-def _to_torch(x):
-    if isinstance(x, np.ndarray):
-        return torch.from_numpy(np.ascontiguousarray(x))
-    if isinstance(x, dict):
-        return {k: _to_torch(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return type(x)(_to_torch(v) for v in x)
-    return x
-
-
-def _to_numpy(x):
-    if isinstance(x, torch.Tensor):
-        return x.numpy()
-    if isinstance(x, dict):
-        return {k: _to_numpy(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_to_numpy(v) for v in x]
-    return x
-
-
 @dataclass(eq=False)
-class GroupDetector:
-    """Detect conversational groups in one room with a trained o-space network."""
+class GroupDetector(Detector):
+    """Detect conversational groups with a trained o-space heatmap network.
+
+    ``decoders`` holds the decoding tuned for each T; :attr:`T` (default ``"2/3"``)
+    picks the one in use. A ``config["scene_centred"]`` detector
+    (:mod:`ospace_lib.beyond.anyroom`) moves its grid with the people, so it serves
+    rooms of any size; otherwise the grid is the training room's.
+    """
 
     net: OSpaceNet
     grid: Grid
@@ -59,11 +51,27 @@ class GroupDetector:
     room_vectors: dict = field(default_factory=dict)
     D: float = 0.7
     stride: float = 0.65
-    decoder: Decoder | None = None
     decoders: dict = field(default_factory=dict)
     config: dict = field(default_factory=dict)
     history: dict = field(default_factory=dict)
     max_people: int = MAX_PEOPLE
+
+    # ------------------------------------------------------------------ T
+    def _check_T(self, T: str) -> str:
+        if T not in self.decoders:
+            raise ValueError(f"no decoder tuned for T={T}; have {sorted(self.decoders)}")
+        return T
+
+    @property
+    def decoder(self) -> Decoder:
+        """The decoder in use: the one tuned for :attr:`T`."""
+        return self.decoders[self._check_T(self.T)]
+
+    def use_decoder(self, T: str) -> "GroupDetector":
+        """Deprecated: set ``det.T = T`` instead."""
+        warnings.warn("GroupDetector.use_decoder(T) is deprecated: set det.T = T", DeprecationWarning, stacklevel=2)
+        self.T = T
+        return self
 
     # ------------------------------------------------------------------ prediction
     def _room_vector(self, room=None, flip=_ORIGINAL) -> torch.Tensor:
@@ -83,8 +91,6 @@ class GroupDetector:
         return bool(self.config.get("scene_centred"))
 
     def _offsets(self, frames) -> list:
-        from .ospace import scene_offset
-
         return [scene_offset(f.xy, self.grid.extent[2]) for f in frames]
 
     def to_canvas(self, frames) -> list:
@@ -118,7 +124,7 @@ class GroupDetector:
     def decode_frames(self, frames, hms, props=None, T: str | None = None) -> list:
         """Groups of each frame from outputs of :meth:`predict_outputs`, with the decoder
         tuned for ``T`` (default: the detector's current one)."""
-        dec = self.decoder if T is None else self.decoders[T]
+        dec = self.decoders[self._resolve_T(T)]
         placed = self.to_canvas(frames)
         props = [None] * len(frames) if props is None else self.to_canvas_points(frames, props)
         return [dec.groups(h, f, p) for h, f, p in zip(hms, placed, props)]
@@ -127,140 +133,125 @@ class GroupDetector:
         """Heatmaps ``(N, ny, nx)`` of frames seen in the training room (or ``room``, an image)."""
         return self.predict_outputs(frames, room, flip, source)[0]
 
-    def use_decoder(self, T: str) -> "GroupDetector":
-        """Decode with the parameters tuned for F1 at ``T`` ("2/3" or "1")."""
-        if T not in self.decoders:
-            raise ValueError(f"no decoder tuned for T={T}; have {sorted(self.decoders)}")
-        self.decoder = self.decoders[T]
-        return self
+    def predict_frames(self, frames, *, T=None, room=None, room_extent=None, source: str = "") -> list:
+        """Each frame's groups as tuples of ids (two or more people), in one batch.
 
-    def predict_frames(self, frames: Sequence, room=None, room_extent=None, source: str = "") -> list:
-        """Groups (tuples of ids, two or more people) of each frame."""
+        ``room_extent`` (default: the extent of a :class:`~ospace_lib.Dataset` given as
+        ``frames``): the frames' room, checked against the training room for a detector
+        that is not scene-centred.
+        """
+        T = self._resolve_T(T)
+        if room_extent is None:
+            room_extent = getattr(frames, "extent", None)
+        frames = as_frames(frames)
         if (room_extent is not None and not self.scene_centred
                 and tuple(map(float, room_extent)) != self.grid.extent):
             raise ValueError(f"this detector was trained for the room {self.grid.extent}, not {tuple(room_extent)}")
         hms, props = self.predict_outputs(frames, room, source=source)
-        return self.decode_frames(frames, hms, props)
+        return self.decode_frames(frames, hms, props, T)
 
-    def predict(self, xy, yaw, room=None) -> dict:
-        """Groups in one frame.
+    def _detect(self, xy, yaw, T, room=None) -> Detection:
+        """One frame's groups; ``extras["heatmap"]`` is the (ny, nx) heatmap on the
+        detector's grid (for a scene-centred detector, a grid centred on the people).
 
-        Parameters
-        ----------
-        xy : array (P, 2)
-            Floor positions in metres, in the room the detector was trained for.
-        yaw : array (P,)
-            Orientations in radians.
-        room : ndarray (H, W, 3) uint8, optional
-            An overhead map of the room; default: the training room's own map vector
-            (stored in the checkpoint, so no CNN runs). Scene-centred detectors
-            (:mod:`ospace_lib.anyroom`) use no room map: positions may be in any floor
-            frame, the grid is centred on the people.
-
-        Returns
-        -------
-        dict with ``labels`` (P,) ints (-1 alone), ``groups`` (lists of person indices
-        0..P-1, two or more each), ``centres`` (G, 2) o-space centres in metres, one per
-        group, and ``heatmap`` (ny, nx).
+        Positions are in the training room's coordinates, or any floor frame for a
+        scene-centred detector; ``room`` (an (H, W, 3) uint8 overhead map) replaces the
+        training room's stored map vector (no CNN runs without it).
         """
         from .datasets import Frame
 
-        f = Frame(timestamp=0, ids=np.arange(np.size(yaw)), xy=xy, yaw=yaw)  # checks xy and yaw first
+        f = Frame(timestamp=0, ids=np.arange(len(yaw)), xy=xy, yaw=yaw)
         hms, props = self.predict_outputs([f], room)
         hm = hms[0]
         (g,) = self.to_canvas([f])
         p = None if props is None else self.to_canvas_points([f], props)[0]
-        lab, centres = self.decoder.decode(hm, g.xy, g.yaw, p)
+        lab, centres = self.decoders[T].decode(hm, g.xy, g.yaw, p)
         centres = centres - (g.xy[0] - f.xy[0] if f.n_people else 0.0)  # back to room coordinates
-        groups = [list(g) for g in labels_to_groups(np.arange(f.n_people), lab)]
-        # centres in the order of the groups
-        order = [int(lab[g[0]]) for g in groups]
-        return {"labels": lab, "groups": groups, "centres": centres[order].reshape(-1, 2), "heatmap": hm}
+        # decode numbers groups 0..G-1 with their centres (-1 alone); the contract orders them by first member
+        return Detection.from_partition(lab, lambda groups: centres[[int(lab[g[0]]) for g in groups]].reshape(-1, 2),
+                                        {"heatmap": hm})
 
     # ------------------------------------------------------------------ persistence
-    def state(self) -> dict:
-        return {
-            "version": CHECKPOINT_VERSION,
-            "net_config": dict(self.net.config, widths=list(self.net.config["widths"])),
-            "net": self.net.state_dict(),
-            "grid": {"extent": list(self.grid.extent), "cell": self.grid.cell},
-            "normalizer": self.normalizer.state(),
-            "room_encoder": None if self.room_encoder is None else _to_torch(self.room_encoder.state()),
-            "room_vectors": [[list(k), torch.from_numpy(np.asarray(v, np.float32))] for k, v in self.room_vectors.items()],
-            "D": float(self.D),
-            "stride": float(self.stride),
-            "decoder": None if self.decoder is None else self.decoder.params(),
-            "decoders": {T: d.params() for T, d in self.decoders.items()},
-            "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.config.items()},
-            "history": self.history,
-            "max_people": self.max_people,
-        }
-
     def save(self, path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        torch.save(self.state(), path)
-        return path
-
-    @classmethod
-    def pretrained(cls, kind: str = "affinity"):
-        """A committed detector, trained on the training parts of Cocktail Party, Coffee
-        Break and SALSA; ``make reproduce`` rebuilds both.
-
-        Parameters
-        ----------
-        kind : {"affinity", "heatmap"}
-            ``"affinity"`` (default): the detector put forward, learned pair affinities
-            (:class:`ospace_lib.affinity.AffinityDetector`, ``pretrained/affinity.pkl``;
-            also ``python -m ospace_lib pretrain``). ``"heatmap"``: the scene-centred
-            o-space heatmap for rooms of any size (:mod:`ospace_lib.anyroom`,
-            ``pretrained/anyroom.pt``).
-        """
-        if kind not in ("affinity", "heatmap"):
-            raise ValueError(f"kind must be one of ['affinity', 'heatmap'], got {kind!r}")
-        if kind == "affinity":
-            from .beyond.affinity import AffinityDetector
-
-            return AffinityDetector.pretrained()
-        from .beyond.anyroom import PRETRAINED_PATH
-
-        if not PRETRAINED_PATH.is_file():
-            raise FileNotFoundError(f"{PRETRAINED_PATH.name}: no pretrained checkpoint in this installation; "
-                                    "run `make reproduce`")
-        return cls.load(PRETRAINED_PATH)
+        """Write a checkpoint (:mod:`ospace_lib.checkpoint`): the network's weights and the
+        room vectors as arrays, everything else in the manifest."""
+        arrays = {f"net/{k}": v.detach().cpu().numpy() for k, v in self.net.state_dict().items()}
+        arrays["normalizer/mean"] = np.asarray(self.normalizer.mean, np.float64)
+        arrays["normalizer/std"] = np.asarray(self.normalizer.std, np.float64)
+        for fl, v in self.room_vectors.items():
+            arrays[f"room_vector/{flip_name(fl)}"] = np.asarray(v, np.float32)
+        enc = None
+        if self.room_encoder is not None:
+            s = self.room_encoder.state()
+            enc = {k: s[k] for k in ("block", "n_components", "image_size")}
+            for k in ("mean", "components", "scale"):
+                arrays[f"room_encoder/{k}"] = np.asarray(s[k], np.float64)
+        manifest = {
+            "net_config": dict(self.net.config, widths=list(self.net.config["widths"])),
+            "grid": {"extent": list(self.grid.extent), "cell": self.grid.cell},
+            "room_encoder": enc, "D": float(self.D), "stride": float(self.stride),
+            "decoders": {T: d.params() for T, d in self.decoders.items()}, "T": self.T,
+            "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.config.items()},
+            "history": self.history, "max_people": int(self.max_people),
+        }
+        return write_checkpoint(path, CHECKPOINT_KIND, manifest, arrays)
 
     @classmethod
     def load(cls, path) -> "GroupDetector":
-        """Load a checkpoint written by :meth:`save` (clear ValueError if it is not one).
+        """Read a heatmap checkpoint written by :meth:`save` (nothing in it is executed).
 
-        A checkpoint of :class:`ospace_lib.affinity.AffinityDetector` (the pair-affinity
-        detector ``make reproduce`` puts forward) loads too and is returned as that class,
-        which answers :meth:`predict` with the same contract.
+        A checkpoint of another detector kind loads too, with a DeprecationWarning: use
+        :func:`ospace_lib.load`, which reads every kind.
         """
-        from .beyond.affinity import AffinityDetector, read_checkpoint
+        from .checkpoint import peek_kind
 
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: checkpoint not found")
-        state = read_checkpoint(path)
-        if state is not None:
-            return AffinityDetector.from_state(state)
+        if peek_kind(path) != CHECKPOINT_KIND:
+            warnings.warn("GroupDetector.load of a non-heatmap checkpoint is deprecated: use ospace_lib.load(path)",
+                          DeprecationWarning, stacklevel=2)
+            from .registry import load
+
+            return load(path)
+        manifest, arrays = read_checkpoint(path, CHECKPOINT_KIND)
+        return cls.from_checkpoint(manifest, arrays, path)
+
+    @classmethod
+    def from_checkpoint(cls, m: dict, arrays: dict, path="checkpoint") -> "GroupDetector":
+        """The detector of a checkpoint's manifest and arrays (as :func:`read_checkpoint` returns them)."""
+        require(path, m, ("net_config", "grid", "room_encoder", "D", "stride", "decoders", "config", "history",
+                          "max_people"))
         try:
-            s = torch.load(path, map_location="cpu", weights_only=True)
-        except Exception as e:
-            raise ValueError(f"{path}: not an ospace checkpoint ({type(e).__name__}: {e})") from None
-        if not isinstance(s, dict) or s.get("version") != CHECKPOINT_VERSION:
-            raise ValueError(f"{path}: not an ospace checkpoint of version {CHECKPOINT_VERSION}")
-        nc = dict(s["net_config"])
-        net = OSpaceNet(**{**nc, "widths": tuple(nc["widths"])})
-        net.load_state_dict(s["net"])
-        net.eval()
-        grid = Grid(tuple(s["grid"]["extent"]), s["grid"]["cell"])
-        enc = None if s["room_encoder"] is None else RoomEncoder.from_state(_to_numpy(s["room_encoder"]))
-        det = cls(net=net, grid=grid, normalizer=Normalizer.from_state(s["normalizer"]), room_encoder=enc,
-                  room_vectors={tuple(k): v.numpy() for k, v in s["room_vectors"]}, D=s["D"], stride=s["stride"],
-                  config=s["config"], history=s["history"], max_people=s["max_people"])
-        if s["decoder"] is not None:
-            det.decoder = Decoder(grid=grid, **s["decoder"])
-        det.decoders = {T: Decoder(grid=grid, **p) for T, p in s["decoders"].items()}
+            nc = dict(m["net_config"])
+            net = OSpaceNet(**{**nc, "widths": tuple(nc["widths"])})
+            state = {k[4:]: torch.from_numpy(np.array(v)) for k, v in arrays.items() if k.startswith("net/")}
+            net.load_state_dict(state, strict=True)
+            net.eval()
+            grid = Grid(tuple(m["grid"]["extent"]), m["grid"]["cell"])
+            enc = None
+            if m["room_encoder"] is not None:
+                enc = RoomEncoder.from_state({**m["room_encoder"], **{k: arrays[f"room_encoder/{k}"]
+                                                                       for k in ("mean", "components", "scale")}})
+            vecs = {fl: arrays[f"room_vector/{flip_name(fl)}"] for fl in FLIPS
+                    if f"room_vector/{flip_name(fl)}" in arrays}
+            norm = Normalizer(mean=arrays["normalizer/mean"], std=arrays["normalizer/std"])
+            decoders = {T: Decoder(grid=grid, **p) for T, p in m["decoders"].items()}
+        except (KeyError, TypeError, ValueError, RuntimeError) as e:
+            raise CheckpointError(f"{path}: not a consistent heatmap checkpoint ({type(e).__name__}: {e})") from None
+        if not decoders or not set(decoders) <= set(T_KEYS):
+            raise CheckpointError(f"{path}: decoders must be tuned for some of {T_KEYS}, got {sorted(decoders)}")
+        det = cls(net=net, grid=grid, normalizer=norm, room_encoder=enc, room_vectors=vecs, D=m["D"],
+                  stride=m["stride"], decoders=decoders, config=m["config"], history=m["history"],
+                  max_people=m["max_people"])
+        det.T = m.get("T", "2/3")
         return det
+
+    @classmethod
+    def pretrained(cls, kind: str = "affinity"):
+        """Deprecated: ``ospace_lib.pretrained("affinity")`` or ``ospace_lib.pretrained("anyroom")``."""
+        if kind not in ("affinity", "heatmap"):
+            raise ValueError(f"kind must be one of ['affinity', 'heatmap'], got {kind!r}")
+        name = "affinity" if kind == "affinity" else "anyroom"
+        warnings.warn(f"GroupDetector.pretrained() is deprecated: use ospace_lib.pretrained({name!r})",
+                      DeprecationWarning, stacklevel=2)
+        from .registry import pretrained
+
+        return pretrained(name)

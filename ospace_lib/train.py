@@ -139,7 +139,7 @@ def tune_decoders(det: GroupDetector, frames: Sequence, use_T: str = "2/3") -> d
     for T in ("2/3", "1"):
         det.decoders[T], info = tune(list(hms), placed, det.grid, det.stride, T=T, proposals=props)
         tuned[T] = info["best_f1"]
-    det.decoder = det.decoders[use_T]
+    det.T = use_T
     return tuned
 
 

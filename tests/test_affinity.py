@@ -1,7 +1,9 @@
 import numpy as np
 import pytest
 
+import ospace_lib
 from ospace_lib import GroupDetector
+from ospace_lib.groups import labels_to_groups
 from ospace_lib.beyond.affinity import FEATURES, AffinityDetector, average_link, pair_features, pair_targets
 from ospace_lib.datasets import seq_split
 from ospace_lib.metrics import f1_at
@@ -54,45 +56,53 @@ def test_affinity_detector_learns_cocktail_party(small_affinity, cocktail):
     s = seq_split(len(cocktail))
     val = cocktail.frames[s["val"]]
     truth = [f.groups for f in val]
-    assert set(small_affinity.thresholds_) == {"2/3", "1"}
+    # the cut was tuned on the validation frames (not left at its 0.5 default for both T)
     assert all(0.1 <= t <= 0.9 for t in small_affinity.thresholds_.values())
+    for T, table in small_affinity.history["tuning"].items():
+        assert table[str(small_affinity.thresholds_[T])] == max(table.values())
     # far above chance and near GCFF (0.848 on all frames) on frames it was not trained on
     assert f1_at(truth, small_affinity.predict_frames(val), "2/3") > 0.8
     assert f1_at(truth, small_affinity.predict_frames(val, T="1"), "1") > 0.5
 
 
-def test_affinity_predict_contract_and_checkpoint(small_affinity, cocktail, tmp_path):
+def test_affinity_detection_and_checkpoint(small_affinity, cocktail, tmp_path):
     f = cocktail.frames[-3]
-    out = small_affinity.predict(f.xy, f.yaw)
-    assert out["labels"].shape == (f.n_people,)
-    assert out["centres"].shape == (len(out["groups"]), 2)
-    for k, g in enumerate(out["groups"]):
-        assert len(g) >= 2 and all(out["labels"][p] == k for p in g)
-        # the centre lies among its members
-        assert np.linalg.norm(out["centres"][k] - f.xy[g].mean(0)) < 1.0
-    path = small_affinity.save(tmp_path / "aff.pkl")
-    again = GroupDetector.load(path)
-    assert isinstance(again, AffinityDetector)
-    assert again.thresholds_ == small_affinity.thresholds_
+    d = small_affinity.predict(f.xy, f.yaw)
+    aff = d.extras["affinity"]
+    assert aff.shape == (f.n_people, f.n_people) and np.allclose(aff, aff.T) and np.all(np.diag(aff) == 1)
+    i, j = np.triu_indices(f.n_people, 1)
+    assert np.array_equal(aff[i, j], small_affinity.pair_probabilities(f.xy, f.yaw))
+    # members of one group hold more affinity with each other than with the rest
+    for g in d.groups:
+        out = np.setdiff1d(np.arange(f.n_people), g)
+        inside = aff[np.ix_(g, g)][np.triu_indices(len(g), 1)].mean()
+        assert len(out) == 0 or inside > aff[np.ix_(g, out)].mean()
+    path = small_affinity.save(tmp_path / "aff.npz")
+    again = AffinityDetector.load(path)
+    assert again.thresholds_ == small_affinity.thresholds_ and again.history == small_affinity.history
     assert np.array_equal(again.pair_probabilities(f.xy, f.yaw), small_affinity.pair_probabilities(f.xy, f.yaw))
-    with pytest.raises(ValueError, match="finite"):
-        small_affinity.predict(np.array([[0.0, np.nan], [1.0, 1.0]]), np.zeros(2))
-    with pytest.raises(ValueError, match="3 positions but 2"):
-        small_affinity.predict(np.zeros((3, 2)), np.zeros(2))
-    with pytest.raises(ValueError, match=r"shape \(P, 2\)"):
-        small_affinity.predict(f.xy.T[:, :3], f.yaw[:3])    # (2, 3): x row and y row, refused
-    junk = tmp_path / "junk.pkl"
-    junk.write_bytes(b"not a checkpoint at all")
-    with pytest.raises(ValueError, match="junk.pkl"):
-        AffinityDetector.load(junk)
-    with pytest.raises(ValueError, match="junk.pkl"):
-        GroupDetector.load(junk)          # not unpickled: no affinity header, not a torch file
-    damaged = tmp_path / "damaged.pkl"
-    damaged.write_bytes(path.read_bytes()[:200])
-    with pytest.raises(ValueError, match="damaged.pkl: a damaged ospace affinity checkpoint"):
-        GroupDetector.load(damaged)
-    with pytest.raises(ValueError, match="no threshold"):
-        small_affinity.use_threshold("1/2")
+    assert again.classifier_ is None          # no estimator is stored: the trees are flat arrays
+    with pytest.raises(ValueError, match="no threshold for T='1/2'|T must be"):
+        small_affinity.T = "1/2"
+
+
+def test_deprecated_names_still_work_for_one_release(small_affinity, cocktail):
+    f = cocktail.frames[-3]
+    with pytest.warns(DeprecationWarning, match="det.T = T"):
+        assert small_affinity.use_threshold("1") is small_affinity
+    assert small_affinity.T == "1"
+    small_affinity.T = "2/3"
+    with pytest.warns(DeprecationWarning, match="predict_labels"):
+        part = small_affinity.predict_labels(f.xy, f.yaw)
+    d = small_affinity.predict(f.xy, f.yaw)
+    assert labels_to_groups(f.ids, part) == d.id_groups(f.ids)
+    with pytest.warns(DeprecationWarning, match="predict_frames"):
+        assert small_affinity.predict_groups(f) == d.id_groups(f.ids)
+    with pytest.warns(DeprecationWarning, match="ospace_lib.pretrained"):
+        old = GroupDetector.pretrained()
+    assert isinstance(old, AffinityDetector)
+    with pytest.raises(ValueError, match="kind must be one of"):
+        GroupDetector.pretrained(kind="mystery")
 
 
 def test_unfitted_and_degenerate_inputs():
@@ -103,31 +113,24 @@ def test_unfitted_and_degenerate_inputs():
     assert X.shape == (0, len(FEATURES)) and len(i) == 0
 
 
-def test_one_person_and_an_empty_frame(small_affinity):
-    assert small_affinity.predict(np.zeros((1, 2)), np.zeros(1))["groups"] == []
-    assert small_affinity.predict(np.zeros((0, 2)), np.zeros(0))["groups"] == []
-
-
 def test_committed_affinity_detector_beats_gcff_on_the_papers_test_frames(cocktail):
-    det = GroupDetector.pretrained()          # the default kind: the put-forward pair detector
+    det = ospace_lib.pretrained()          # the default: the put-forward pair detector
     assert isinstance(det, AffinityDetector)
     s = seq_split(len(cocktail))
     test = cocktail.frames[s["test"]]
     truth = [f.groups for f in test]
     from ospace_lib.baselines.gcff import GCFF
 
-    gcff = GCFF.for_dataset(cocktail).predict(test)
+    gcff = GCFF.for_dataset(cocktail).predict_frames(test)
     for T in ("2/3", "1"):
         assert f1_at(truth, det.predict_frames(test, T=T), T) >= f1_at(truth, gcff, T)
-    with pytest.raises(ValueError, match="kind must be one of"):
-        GroupDetector.pretrained(kind="mystery")
 
 
 def test_cli_predicts_with_an_affinity_checkpoint(small_affinity, cocktail, tmp_path):
     from ospace_lib.cli import main
     from ospace_lib.predictions import score_prediction_file
 
-    ckpt = small_affinity.save(tmp_path / "aff.pkl")
+    ckpt = small_affinity.save(tmp_path / "aff.npz")
     out = tmp_path / "aff.jsonl"
     assert main(["predict", "--method", "model", "--model", str(ckpt), "--data", "CocktailParty",
                  "--out", str(out), "--tuned-for", "1"]) == 0

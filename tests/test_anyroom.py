@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 import torch
 
+import ospace_lib
 from ospace_lib.beyond.anyroom import AnyRoomConfig, _augment, _pack, _targets, fit_anyroom
 from ospace_lib.ospace import scene_offset
 from ospace_lib.datasets import Frame, seq_split
@@ -60,9 +61,9 @@ def test_scene_centred_detector_ignores_where_the_room_is(small_anyroom, cocktai
     moved = [f.replace(xy=f.xy + np.array([37.0, -12.5])) for f in frames]
     assert det.predict_frames(frames) == det.predict_frames(moved)
     one, far = det.predict(frames[3].xy, frames[3].yaw), det.predict(moved[3].xy, moved[3].yaw)
-    assert one["groups"] == far["groups"]
-    assert np.allclose(one["centres"] + [37.0, -12.5], far["centres"], atol=1e-4)
-    again = GroupDetector.load(det.save(tmp_path / "any.pt"))
+    assert one.groups == far.groups
+    assert np.allclose(one.centres + [37.0, -12.5], far.centres, atol=1e-4)
+    again = GroupDetector.load(det.save(tmp_path / "any.npz"))
     assert again.scene_centred and again.predict_frames(frames) == det.predict_frames(frames)
 
 
@@ -76,15 +77,12 @@ def test_any_room_handles_a_crowd_and_refuses_too_many(small_anyroom, load_named
 
 
 def test_committed_pretrained_detector(cocktail):
-    try:
-        det = GroupDetector.pretrained(kind="heatmap")
-    except FileNotFoundError:
-        pytest.skip("no committed checkpoint")
+    det = ospace_lib.pretrained("anyroom")
     assert det.scene_centred
     f = cocktail[300]
     out = det.predict(f.xy, f.yaw)
-    assert set(out) >= {"labels", "groups", "centres", "heatmap"}
-    assert len(out["groups"]) == len(out["centres"])
+    assert out.extras["heatmap"].shape == det.grid.shape
+    assert len(out.groups) >= 1
     # the o-space centres it reports lie in the room, near the people
-    for c in out["centres"]:
+    for c in out.centres:
         assert np.min(np.linalg.norm(f.xy - c, axis=1)) < 2.0

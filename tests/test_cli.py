@@ -60,3 +60,19 @@ def test_errors_are_one_line_and_nonzero(tmp_path, cocktail):
     assert code == 2 and "A:B" in err
     code, out, err = run("predict", "--method", "gcff", "--data", "SALSA", "--out", str(tmp_path / "s"))
     assert code == 2 and "no published GCFF parameters" in err
+
+
+def test_predict_with_a_pretrained_name_and_a_refused_checkpoint(tmp_path, cocktail, capsys):
+    import ospace_lib
+
+    out = tmp_path / "pre.jsonl"
+    assert main(["predict", "--method", "model", "--model", "affinity", "--data", "CocktailParty",
+                 "--out", str(out), "--tuned-for", "1"]) == 0
+    lines = [json.loads(l) for l in out.read_text().splitlines()]
+    expected = ospace_lib.pretrained("affinity", T="1").predict_frames(cocktail)
+    assert [[tuple(g) for g in l["groups"]] for l in lines] == expected
+    old = tmp_path / "old.pkl"
+    old.write_bytes(b"ospace-affinity-checkpoint\n" + b"\x80\x04K\x01.")
+    code, _, err = run("predict", "--method", "model", "--model", str(old), "--data", "CocktailParty",
+                       "--out", str(tmp_path / "o.jsonl"))
+    assert code == 2 and err.count("\n") == 1 and "a pickled checkpoint of an earlier release" in err

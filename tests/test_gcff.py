@@ -32,7 +32,7 @@ def _dataset(name):
 @functools.lru_cache(maxsize=None)
 def _predictions(name):
     d = _dataset(name)
-    return GCFF.for_dataset(d).predict(d)
+    return GCFF.for_dataset(d).predict_frames(d)
 
 
 def _scores(name, sl=slice(None)):
@@ -99,19 +99,23 @@ MODEL = GCFF(stride=0.7, mdl=3.0)
 def test_two_facing_pairs_far_apart():
     xy = [[0.0, 0.0], [1.4, 0.0], [10.0, 5.0], [10.0, 6.4]]
     yaw = [0.0, np.pi, np.pi / 2, -np.pi / 2]
-    labels = MODEL.predict_frame(xy, yaw)
+    labels = MODEL.partition(xy, yaw)
     assert labels.tolist() == [0, 0, 1, 1]
     frame = Frame(timestamp=0, ids=[11, 12, 21, 22], xy=xy, yaw=yaw)
-    assert MODEL.predict_groups(frame) == [(11, 12), (21, 22)]
+    assert MODEL.predict_frames([frame]) == [[(11, 12), (21, 22)]]
+    d = MODEL.predict(xy, yaw)
+    assert d.groups == [[0, 1], [2, 3]] and d.labels.tolist() == [0, 0, 1, 1]
+    # each centre: the mean of its members' proposals, 0.7 m in front of them
+    assert np.allclose(d.centres, [[0.7, 0.0], [10.0, 5.7]])
 
 
 def test_person_facing_away_is_alone():
     xy = [[0.0, 0.0], [1.4, 0.0], [0.7, -1.2]]
     yaw = [0.0, np.pi, -np.pi / 2]  # the third stands by the pair but looks away
-    labels = MODEL.predict_frame(xy, yaw)
+    labels = MODEL.partition(xy, yaw)
     assert labels[0] == labels[1] != labels[2]
     # facing the pair instead, the same person joins
-    labels = MODEL.predict_frame(xy, [0.0, np.pi, np.pi / 2])
+    labels = MODEL.partition(xy, [0.0, np.pi, np.pi / 2])
     assert len(set(labels.tolist())) == 1
 
 
@@ -119,10 +123,10 @@ def test_person_hidden_behind_another_is_excluded():
     pair_xy, pair_yaw = [[-0.7, 0.0], [0.7, 0.0]], [0.0, np.pi]  # o-space centre at the origin
     # C faces the centre from 2 m, its proposal 1.3 m away (1.69 m² < mdl): it would join,
     # but it stands right behind A, so the visibility penalty keeps it out
-    behind = MODEL.predict_frame(pair_xy + [[-2.0, 0.0]], pair_yaw + [0.0])
+    behind = MODEL.partition(pair_xy + [[-2.0, 0.0]], pair_yaw + [0.0])
     assert behind[0] == behind[1] != behind[2]
     # the same person at the same distance, with a clear view of the centre, joins
-    side = MODEL.predict_frame(pair_xy + [[0.0, -2.0]], pair_yaw + [np.pi / 2])
+    side = MODEL.partition(pair_xy + [[0.0, -2.0]], pair_yaw + [np.pi / 2])
     assert len(set(side.tolist())) == 1
     # the penalty itself: 100 ** (cos * |d_C| / |d_A|) cm², here cos = 1, ratio 200/70
     pos = np.array(pair_xy + [[-2.0, 0.0]]) * 100
@@ -134,23 +138,23 @@ def test_person_hidden_behind_another_is_excluded():
 def test_results_do_not_depend_on_the_origin():
     rng = np.random.default_rng(1)
     xy, yaw = rng.uniform(0, 5, (8, 2)), rng.uniform(-np.pi, np.pi, 8)
-    a = MODEL.predict_frame(xy, yaw)
-    b = MODEL.predict_frame(xy + [100.0, -40.0], yaw)
+    a = MODEL.partition(xy, yaw)
+    b = MODEL.partition(xy + [100.0, -40.0], yaw)
     assert a.tolist() == b.tolist()
 
 
 def test_empty_and_single_person():
-    assert MODEL.predict_frame(np.zeros((0, 2)), np.zeros(0)).shape == (0,)
-    assert MODEL.predict_frame([], []).shape == (0,)
-    assert MODEL.predict_groups(Frame(timestamp=0, ids=[], xy=np.zeros((0, 2)), yaw=[])) == []
-    assert MODEL.predict_frame([[1.0, 2.0]], [0.3]).tolist() == [0]
-    assert MODEL.predict_groups(Frame(timestamp=0, ids=[5], xy=[[1.0, 2.0]], yaw=[0.3])) == []
+    assert MODEL.partition(np.zeros((0, 2)), np.zeros(0)).shape == (0,)
+    assert MODEL.partition([], []).shape == (0,)
+    assert MODEL.predict_frames([Frame(timestamp=0, ids=[], xy=np.zeros((0, 2)), yaw=[])]) == [[]]
+    assert MODEL.partition([[1.0, 2.0]], [0.3]).tolist() == [0]
+    assert MODEL.predict_frames([Frame(timestamp=0, ids=[5], xy=[[1.0, 2.0]], yaw=[0.3])]) == [[]]
 
 
 def test_labels_are_numbered_by_first_appearance():
     xy = [[10.0, 5.0], [0.0, 0.0], [10.0, 6.4], [1.4, 0.0], [30.0, 30.0]]
     yaw = [np.pi / 2, 0.0, -np.pi / 2, np.pi, 0.0]
-    assert MODEL.predict_frame(xy, yaw).tolist() == [0, 1, 0, 1, 2]
+    assert MODEL.partition(xy, yaw).tolist() == [0, 1, 0, 1, 2]
 
 
 def test_labels_to_groups():
@@ -206,16 +210,16 @@ def test_expansion_result_is_a_local_minimum():
 def test_exact_solver_option_and_its_limit():
     m = GCFF(0.7, 3.0, solver="exact")
     xy = [[0.0, 0.0], [1.4, 0.0], [10.0, 5.0], [10.0, 6.4]]
-    assert m.predict_frame(xy, [0.0, np.pi, np.pi / 2, -np.pi / 2]).tolist() == [0, 0, 1, 1]
+    assert m.partition(xy, [0.0, np.pi, np.pi / 2, -np.pi / 2]).tolist() == [0, 0, 1, 1]
     n = MAX_EXACT_LABELS + 1
     with pytest.raises(ValueError, match="exact"):
-        m.predict_frame(np.zeros((n, 2)) + np.arange(n)[:, None], np.zeros(n))
+        m.partition(np.zeros((n, 2)) + np.arange(n)[:, None], np.zeros(n))
 
 
 def test_many_people_with_expansion():
     rng = np.random.default_rng(3)
     xy, yaw = rng.uniform(0, 8, (25, 2)), rng.uniform(-np.pi, np.pi, 25)
-    labels = MODEL.predict_frame(xy, yaw)
+    labels = MODEL.partition(xy, yaw)
     assert labels.shape == (25,) and set(labels.tolist()) == set(range(labels.max() + 1))
 
 
@@ -238,7 +242,7 @@ def test_many_people_with_expansion():
 )
 def test_invalid_frames(xy, yaw):
     with pytest.raises(ValueError):
-        MODEL.predict_frame(xy, yaw)
+        MODEL.partition(xy, yaw)
 
 
 @pytest.mark.parametrize(
@@ -260,6 +264,17 @@ def test_invalid_parameters(kwargs):
         GCFF(**kwargs)
 
 
-def test_predict_groups_needs_a_frame():
-    with pytest.raises(ValueError):
-        MODEL.predict_groups(np.zeros((2, 2)))
+def test_predict_frames_needs_frames():
+    with pytest.raises(ValueError, match=r"frames\[0\] must have ids, xy and yaw"):
+        MODEL.predict_frames(np.zeros((2, 2)))
+
+
+def test_old_names_warn_and_still_answer():
+    xy, yaw = [[0.0, 0.0], [1.4, 0.0]], [0.0, np.pi]
+    f = Frame(timestamp=0, ids=[4, 9], xy=xy, yaw=yaw)
+    with pytest.warns(DeprecationWarning, match="partition"):
+        assert MODEL.predict_frame(xy, yaw).tolist() == [0, 0]
+    with pytest.warns(DeprecationWarning, match="predict_frames"):
+        assert MODEL.predict_groups(f) == [(4, 9)]
+    with pytest.warns(DeprecationWarning, match="predict_frames"):
+        assert MODEL.predict([f]) == [[(4, 9)]]

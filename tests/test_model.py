@@ -89,24 +89,27 @@ def test_example_weights_balance_single_and_multi_group_frames(cocktail):
 
 def test_checkpoint_round_trip(trained, cocktail, tmp_path):
     det, _ = trained
-    path = det.save(tmp_path / "model.pt")
+    path = det.save(tmp_path / "model.npz")
     again = GroupDetector.load(path)
-    a = det.predict_frames(cocktail.frames)
-    b = again.predict_frames(cocktail.frames)
-    assert a == b
-    assert again.decoder.params() == det.decoder.params()
-    assert set(again.decoders) == {"2/3", "1"}
+    for T in ("2/3", "1"):
+        assert again.predict_frames(cocktail.frames, T=T) == det.predict_frames(cocktail.frames, T=T)
+        assert again.decoders[T].params() == det.decoders[T].params()
+    # the room encoder and the room vectors of every flip come back
+    assert again.room_encoder.dim == det.room_encoder.dim
+    assert set(again.room_vectors) == set(det.room_vectors)
+    assert all(np.array_equal(again.room_vectors[k], v) for k, v in det.room_vectors.items())
     one = again.predict(cocktail[5].xy, cocktail[5].yaw)
-    assert len(one["centres"]) == len(one["groups"]) and one["heatmap"].shape == (12, 10)
+    assert np.array_equal(one.extras["heatmap"], det.predict(cocktail[5].xy, cocktail[5].yaw).extras["heatmap"])
+    assert one.extras["heatmap"].shape == (12, 10)
 
 
 def test_bad_checkpoint_and_inputs(tmp_path, trained):
-    bad = tmp_path / "x.pt"
+    bad = tmp_path / "x.npz"
     bad.write_bytes(b"garbage")
     with pytest.raises(ValueError, match="not an ospace checkpoint"):
         GroupDetector.load(bad)
     with pytest.raises(FileNotFoundError):
-        GroupDetector.load(tmp_path / "none.pt")
+        GroupDetector.load(tmp_path / "none.npz")
     det, _ = trained
     with pytest.raises(ValueError, match="finite"):
         det.predict([[np.nan, 0.0]], [0.0])

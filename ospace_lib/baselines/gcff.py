@@ -52,11 +52,12 @@ Break Seq1 0.772 [0.770] / 0.452 [0.451], Seq2 0.944 [0.944] / 0.731 [0.731].
 from __future__ import annotations
 
 import numbers
-from typing import Iterable
+import warnings
 
 import numpy as np
 
 from ..validation import check_positions
+from ..detection import Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 
 __all__ = ["GCFF", "tune_gcff", "labels_to_groups", "MAX_EXACT_LABELS", "SOLVERS"]
@@ -95,7 +96,7 @@ def _positive_finite(name, v, allow_zero=False):
 # the model
 
 
-class GCFF:
+class GCFF(Detector):
     """Graph-cuts f-formation detector (Setti et al. 2015), a faithful port.
 
     Parameters
@@ -126,8 +127,8 @@ class GCFF:
     >>> model = GCFF(stride=0.7, mdl=3.0)
     >>> xy = np.array([[0.0, 0.0], [1.2, 0.0], [10.0, 0.0], [11.2, 0.0]])
     >>> yaw = np.array([0.0, np.pi, 0.0, np.pi])
-    >>> model.predict_frame(xy, yaw).tolist()
-    [0, 0, 1, 1]
+    >>> model.predict(xy, yaw).groups
+    [[0, 1], [2, 3]]
     """
 
     def __init__(self, stride: float, mdl: float, max_iter: int = 10, *, solver: str = "expansion"):
@@ -178,8 +179,8 @@ class GCFF:
     # ---------------------------------------------------------------------------------
     # prediction
 
-    def predict_frame(self, xy, yaw, *, validate: bool = True) -> np.ndarray:
-        """Group labels for one frame.
+    def partition(self, xy, yaw, *, validate: bool = True) -> np.ndarray:
+        """Partition labels of one frame: every person a label, people alone included.
 
         Parameters
         ----------
@@ -195,7 +196,8 @@ class GCFF:
         -------
         ndarray of int, shape (P,)
             Labels ``0..k-1`` numbered in order of first appearance; people with the
-            same label form a group (a label held by one person is a singleton).
+            same label form a group (a label held by one person is a singleton). The
+            contract's labels (``-1`` alone) are :meth:`predict`'s.
 
         Raises
         ------
@@ -212,34 +214,41 @@ class GCFF:
             first.setdefault(label, len(first))
         return np.array([first[label] for label in seg], dtype=np.int64)
 
-    def predict_groups(self, frame) -> list[tuple[int, ...]]:
-        """Detected groups (two or more people) of one :class:`~ospace_lib.datasets.Frame`.
+    def _detect(self, xy, yaw, T, room=None) -> Detection:
+        # one setting serves both T: GCFF has nothing tuned per threshold
+        return Detection.from_partition(self.partition(xy, yaw, validate=False),
+                                        proposal_centres(xy, yaw, self.stride))
 
-        Parameters
-        ----------
-        frame : Frame
-            Anything with ``ids`` (P,), ``xy`` (P, 2) metres and ``yaw`` (P,) radians.
+    def predict(self, xy, yaw=None, *, T=None, room=None) -> Detection:
+        """Groups in one frame (see :meth:`ospace_lib.detection.Detector.predict`); each
+        group's centre is the mean of its members' proposals, ``stride`` in front of them.
 
-        Returns
-        -------
-        list of tuple of int
-            As :func:`labels_to_groups`: ids ascending within a group, groups ordered
-            by their smallest id.
+        ``predict(frames)`` with one argument is the batch call of earlier releases:
+        deprecated, use :meth:`predict_frames`.
         """
-        for attr in ("ids", "xy", "yaw"):
-            if not hasattr(frame, attr):
-                raise ValueError(f"frame must have ids, xy and yaw; got {type(frame).__name__} without {attr!r}")
-        ids = np.asarray(frame.ids).reshape(-1)
-        labels = self.predict_frame(frame.xy, frame.yaw)
-        if len(ids) != len(labels):
-            raise ValueError(f"frame has {len(ids)} ids but {len(labels)} positions")
-        return labels_to_groups(ids, labels, min_size=2)
+        if yaw is None:
+            warnings.warn("GCFF.predict(frames) is deprecated: use GCFF.predict_frames(frames)",
+                          DeprecationWarning, stacklevel=2)
+            return self.predict_frames(xy)
+        return super().predict(xy, yaw, T=T, room=room)
 
-    def predict(self, frames: Iterable) -> list[list[tuple[int, ...]]]:
-        """Detected groups for each frame (a :class:`Dataset` or an iterable of frames)."""
-        if hasattr(frames, "frames"):
-            frames = frames.frames
-        return [self.predict_groups(f) for f in frames]
+    def predict_frames(self, frames, *, T=None) -> list[list[tuple[int, ...]]]:
+        """Each frame's groups as tuples of ids (two or more people), as
+        :func:`~ospace_lib.groups.labels_to_groups` orders them."""
+        self._resolve_T(T)
+        return [labels_to_groups(f.ids, self.partition(f.xy, f.yaw)) for f in as_frames(frames)]
+
+    def predict_frame(self, xy, yaw, *, validate: bool = True) -> np.ndarray:
+        """Deprecated name of :meth:`partition`."""
+        warnings.warn("GCFF.predict_frame is deprecated: use GCFF.partition (or predict for a Detection)",
+                      DeprecationWarning, stacklevel=2)
+        return self.partition(xy, yaw, validate=validate)
+
+    def predict_groups(self, frame) -> list[tuple[int, ...]]:
+        """Deprecated: ``predict_frames([frame])[0]``."""
+        warnings.warn("GCFF.predict_groups is deprecated: use GCFF.predict_frames([frame])[0]",
+                      DeprecationWarning, stacklevel=2)
+        return self.predict_frames([frame])[0]
 
     # ---------------------------------------------------------------------------------
     # internals (centimetres)
@@ -397,6 +406,6 @@ def tune_gcff(frames, strides=(0.4, 0.5, 0.6, 0.7, 0.8), mdls=(1.0, 2.0, 3.0, 4.
     scores = {}
     for s in strides:
         for m in mdls:
-            scores[(float(s), float(m))] = f1_at(truth, GCFF(stride=s, mdl=m).predict(frames), T)
+            scores[(float(s), float(m))] = f1_at(truth, GCFF(stride=s, mdl=m).predict_frames(frames), T)
     best = max(scores, key=lambda k: (scores[k], -k[0], -k[1]))
     return GCFF(stride=best[0], mdl=best[1]), scores

@@ -20,20 +20,22 @@ The classifier is scikit-learn's gradient-boosted trees
 from __future__ import annotations
 
 import functools
-import pickle
 import sys
+import warnings
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 from ..baselines.gcff import GCFF
+from ..checkpoint import CheckpointError, read_checkpoint, require, write_checkpoint
+from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..validation import check_positions
 from ..groups import labels_to_groups
 from ..metrics import score_both
 
 __all__ = ["pair_features", "pair_targets", "average_link", "AffinityDetector", "FeatureCache", "FEATURES",
-           "GCFF_GRID", "CHECKPOINT_KIND", "PRETRAINED_PATH"]
+           "GCFF_GRID", "CHECKPOINT_KIND"]
 
 #: GCFF parameters (stride m, mdl m²) whose co-membership is a pair feature.
 GCFF_GRID = tuple((s, m) for s in (0.5, 0.7, 0.9) for m in (1.0, 3.0, 6.0))
@@ -44,13 +46,9 @@ FEATURES = (("distance", "facing_sum", "facing_product", "side_sum", "relative_o
             + tuple(f"proposal_gap_{s}" for s in PROPOSAL_STRIDES)
             + ("rank_min", "rank_max", "n_people", "distance_over_nearest")
             + tuple(f"gcff_{s}_{m}" for s, m in GCFF_GRID))
+#: The ``kind`` in an affinity checkpoint's manifest.
 CHECKPOINT_KIND = "ospace-affinity"
-CHECKPOINT_VERSION = 1
-#: First bytes of an affinity checkpoint file (a pickle follows).
-MAGIC = b"ospace-affinity-checkpoint\n"
 THRESHOLDS = tuple(np.round(np.arange(0.1, 0.91, 0.05), 2))
-#: The committed detector (``python -m ospace_lib pretrain`` and ``make reproduce`` rebuild it).
-PRETRAINED_PATH = Path(__file__).parents[1] / "pretrained" / "affinity.pkl"
 
 
 @functools.lru_cache(maxsize=16)
@@ -107,7 +105,7 @@ def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10, *,
     f += [np.minimum(rank[i, j], rank[j, i]), np.maximum(rank[i, j], rank[j, i]), np.full(len(i), P),
           dist / (np.minimum(nearest[i], nearest[j]) + 1e-6)]
     for g in _gcff_models(tuple(gcff_grid), gcff_iter):
-        lab = g.predict_frame(xy, yaw, validate=False)
+        lab = g.partition(xy, yaw, validate=False)
         f.append((lab[i] == lab[j]).astype(float))
     return np.stack(f, axis=1).astype(float), i, j
 
@@ -184,13 +182,27 @@ def average_link(n: int, prob, threshold: float) -> np.ndarray:
 class _Forest:
     """The trees of a fitted binary :class:`~sklearn.ensemble.HistGradientBoostingClassifier`
     in flat arrays, evaluated with numpy: the same probabilities (to rounding), without
-    the per-call thread-pool overhead that dominates a frame of a few dozen pairs.
+    the per-call thread-pool overhead that dominates a frame of a few dozen pairs. These
+    arrays are what a checkpoint stores (no pickled estimator).
 
     Every node of every tree gets one global index; a leaf points to itself on both sides
     (with an infinite threshold), so all trees descend together, one level a step.
     """
 
-    def __init__(self, clf):
+    ARRAYS = ("feature", "threshold", "left", "right", "value", "roots")
+
+    def __init__(self, feature, threshold, left, right, value, roots, depth: int, baseline: float):
+        self.feature = np.asarray(feature, dtype=np.int64)
+        self.threshold = np.asarray(threshold, dtype=np.float64)
+        self.left = np.asarray(left, dtype=np.int64)
+        self.right = np.asarray(right, dtype=np.int64)
+        self.value = np.asarray(value, dtype=np.float64)
+        self.roots = np.asarray(roots, dtype=np.int64)
+        self.depth = int(depth)
+        self.baseline = float(baseline)
+
+    @classmethod
+    def from_classifier(cls, clf) -> "_Forest":
         trees = [it[0] for it in clf._predictors]
         if getattr(clf, "n_trees_per_iteration_", 1) != 1 or any(t.nodes["is_categorical"].any() for t in trees):
             raise ValueError("only binary classifiers on numeric features can be compiled")
@@ -207,14 +219,27 @@ class _Forest:
             right.append(np.where(leaf, own, nd["right"].astype(np.intp) + base))
             value.append(np.where(leaf, nd["value"], 0.0))
             base += len(nd)
-        self.feature = np.concatenate(feature).astype(np.intp)
-        self.threshold = np.concatenate(threshold)
-        self.left = np.concatenate(left).astype(np.intp)
-        self.right = np.concatenate(right).astype(np.intp)
-        self.value = np.concatenate(value)
-        self.roots = np.asarray(roots, dtype=np.intp)
-        self.depth = int(max(t.nodes["depth"].max() for t in trees))
-        self.baseline = float(np.asarray(clf._baseline_prediction).reshape(-1)[0])
+        return cls(np.concatenate(feature), np.concatenate(threshold), np.concatenate(left),
+                   np.concatenate(right), np.concatenate(value), roots,
+                   max(t.nodes["depth"].max() for t in trees),
+                   np.asarray(clf._baseline_prediction).reshape(-1)[0])
+
+    def arrays(self) -> dict:
+        return {k: getattr(self, k) for k in self.ARRAYS}
+
+    @classmethod
+    def from_arrays(cls, arrays: dict, depth, baseline, n_features: int, where="") -> "_Forest":
+        """The forest of a checkpoint's arrays, refused unless every index is in range."""
+        f = cls(*(arrays[k] for k in cls.ARRAYS), depth, baseline)
+        n = len(f.feature)
+        ok = (all(getattr(f, k).ndim == 1 and len(getattr(f, k)) == n for k in ("threshold", "left", "right", "value"))
+              and f.roots.ndim == 1 and len(f.roots) > 0 and 0 < f.depth < 64 and np.isfinite(f.baseline)
+              and all(np.all((a >= 0) & (a < n)) for a in (f.left, f.right, f.roots))
+              and np.all((f.feature >= 0) & (f.feature < n_features)) and np.all(np.isfinite(f.value))
+              and not np.any(np.isnan(f.threshold)))
+        if not ok:
+            raise ValueError(f"{where}: the tree arrays are inconsistent (lengths, indices or values)")
+        return f
 
     def predict_proba1(self, X) -> np.ndarray:
         X = np.ascontiguousarray(X, dtype=float)
@@ -255,7 +280,7 @@ class FeatureCache:
         return hit[1]
 
 
-class AffinityDetector:
+class AffinityDetector(Detector):
     """A group detector that learns which pairs of people share an o-space.
 
     Parameters
@@ -278,7 +303,7 @@ class AffinityDetector:
         The cut of the average-linkage tree for each T (``"2/3"``, ``"1"``), tuned on
         validation frames by :meth:`fit`; 0.5 when no validation frames were given.
     T : str
-        Which threshold :meth:`predict` and friends use (default ``"2/3"``).
+        Which threshold :meth:`predict` and friends use (default ``"2/3"``; set it to switch).
     """
 
     def __init__(self, max_iter: int = 200, learning_rate: float = 0.1, stride: float = 0.7,
@@ -292,7 +317,6 @@ class AffinityDetector:
         self.classifier_ = None
         self._forest = None
         self.thresholds_ = {"2/3": 0.5, "1": 0.5}
-        self.T = "2/3"
         self.history = {}
 
     def __repr__(self):
@@ -317,7 +341,7 @@ class AffinityDetector:
             raise ValueError("the training frames need pairs both in and out of groups")
         self.classifier_ = HistGradientBoostingClassifier(
             max_iter=self.max_iter, learning_rate=self.learning_rate, random_state=self.seed).fit(X, y)
-        self._forest = _Forest(self.classifier_)
+        self._forest = _Forest.from_classifier(self.classifier_)
         self.history = {"train_frames": len(frames), "train_pairs": int(len(y)), "positive_pairs": int(y.sum())}
         if progress:
             print(f"affinity: {len(y)} pairs from {len(frames)} frames", file=sys.stderr, flush=True)
@@ -365,132 +389,130 @@ class AffinityDetector:
         self._fitted()
         return [self._probabilities(self._features(f, cache)) for f in frames]
 
-    def use_threshold(self, T: str) -> "AffinityDetector":
-        """Use the threshold tuned for ``T`` ("2/3" or "1") from now on; returns self."""
+    def _check_T(self, T: str) -> str:
         if T not in self.thresholds_:
             raise ValueError(f"no threshold for T={T!r}; have {sorted(self.thresholds_)}")
+        return T
+
+    def use_threshold(self, T: str) -> "AffinityDetector":
+        """Deprecated: set ``det.T = T`` instead."""
+        warnings.warn("AffinityDetector.use_threshold(T) is deprecated: set det.T = T",
+                      DeprecationWarning, stacklevel=2)
         self.T = T
         return self
 
     def predict_labels(self, xy, yaw, T: str | None = None) -> np.ndarray:
-        """Cluster labels (P,) of one frame; people alone have a label of their own."""
-        return self._labels(*check_positions(xy, yaw), T)
+        """Deprecated: partition labels of one frame (people alone have a label of their own);
+        ``predict(xy, yaw).labels`` has the contract's labels (-1 alone)."""
+        warnings.warn("AffinityDetector.predict_labels is deprecated: use predict(xy, yaw).labels",
+                      DeprecationWarning, stacklevel=2)
+        xy, yaw = check_positions(xy, yaw)
+        return self._partition(xy, yaw, self._resolve_T(T))[0]
 
-    def _labels(self, xy, yaw, T=None) -> np.ndarray:
-        """:meth:`predict_labels` of arrays :func:`check_positions` already returned."""
+    def _partition(self, xy, yaw, T: str) -> tuple[np.ndarray, np.ndarray]:
+        """Average-linkage labels of checked arrays, and the pair probabilities."""
         self._fitted()
         X = pair_features(xy, yaw, self.gcff_grid, self.gcff_iter, validate=False)[0]
-        return average_link(len(xy), self._probabilities(X), self.thresholds_[T or self.T])
+        prob = self._probabilities(X)
+        return average_link(len(xy), prob, self.thresholds_[T]), prob
+
+    def _detect(self, xy, yaw, T, room=None) -> Detection:
+        # room: pair affinities use no room map
+        part, prob = self._partition(xy, yaw, T)
+        P = len(xy)
+        aff = np.eye(P)
+        i, j = np.triu_indices(P, 1)
+        aff[i, j] = aff[j, i] = prob
+        return Detection.from_partition(part, proposal_centres(xy, yaw, self.stride), {"affinity": aff})
+
+    def predict(self, xy, yaw, *, T=None, room=None) -> Detection:
+        """Groups in one frame (see :meth:`ospace_lib.detection.Detector.predict`).
+
+        Positions may be in any floor frame (only relative positions count); ``room`` is
+        accepted for the common interface and unused. Each group's centre is the mean of
+        its members' o-space proposals, :attr:`stride` metres in front of them;
+        ``extras["affinity"]`` holds the (P, P) same-group probabilities (1 on the diagonal).
+        """
+        return super().predict(xy, yaw, T=T, room=room)
 
     def predict_groups(self, frame, T: str | None = None) -> list[tuple[int, ...]]:
-        """Detected groups (two or more people, as tuples of ids) of one frame."""
-        return labels_to_groups(frame.ids, self.predict_labels(frame.xy, frame.yaw, T))
+        """Deprecated: ``predict_frames([frame])[0]``."""
+        warnings.warn("AffinityDetector.predict_groups is deprecated: use predict_frames([frame])[0]",
+                      DeprecationWarning, stacklevel=2)
+        return self.predict_frames([frame], T=T)[0]
 
-    def predict_frames(self, frames: Sequence, T: str | None = None, probabilities: Sequence | None = None) -> list:
-        """Detected groups of each frame (a :class:`~ospace_lib.Dataset` or a sequence of frames).
+    def predict_frames(self, frames, T=None, probabilities: Sequence | None = None) -> list:
+        """Each frame's groups as tuples of ids (a :class:`~ospace_lib.Dataset` or a sequence of frames).
 
         ``probabilities`` (from :meth:`frame_probabilities`) saves recomputing them when
         the same frames are cut for both T.
         """
-        if hasattr(frames, "frames"):
-            frames = frames.frames
-        frames = list(frames)
+        T = self._resolve_T(T)
+        frames = as_frames(frames)
         if probabilities is None:
             probabilities = self.frame_probabilities(frames)
-        return _cut(frames, probabilities, self.thresholds_[T or self.T])
-
-    def predict(self, xy, yaw, room=None) -> dict:
-        """Groups in one frame, the same contract as :meth:`ospace_lib.GroupDetector.predict`.
-
-        Parameters
-        ----------
-        xy : array (P, 2)
-            Floor positions in metres, in any floor frame (only relative positions count).
-        yaw : array (P,)
-            Orientations in radians.
-        room : ignored
-            Accepted for the common interface; pair affinities use no room map.
-
-        Returns
-        -------
-        dict with ``labels`` (P,) ints (-1 alone), ``groups`` (lists of person indices
-        0..P-1, two or more each) and ``centres`` (G, 2): the mean of each group's
-        members' o-space proposals, ``stride`` metres in front of them.
-        """
-        xy, yaw = check_positions(xy, yaw)
-        raw = self._labels(xy, yaw)
-        groups = [list(g) for g in labels_to_groups(np.arange(len(xy)), raw)]
-        labels = np.full(len(xy), -1, dtype=int)
-        prop = xy + self.stride * np.c_[np.cos(yaw), np.sin(yaw)]
-        centres = np.zeros((len(groups), 2))
-        for k, g in enumerate(groups):
-            labels[g] = k
-            centres[k] = prop[g].mean(axis=0)
-        return {"labels": labels, "groups": groups, "centres": centres}
+        return _cut(frames, probabilities, self.thresholds_[T])
 
     # ------------------------------------------------------------------ persistence
     def save(self, path) -> Path:
-        """Write a checkpoint: :data:`MAGIC`, then a pickle (load only checkpoints you trust)."""
+        """Write a checkpoint (:mod:`ospace_lib.checkpoint`): the trees as flat arrays and a
+        manifest with the hyper-parameters, the feature names and the tuned thresholds."""
         import sklearn
 
         self._fitted()
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        state = {"kind": CHECKPOINT_KIND, "version": CHECKPOINT_VERSION, "sklearn": sklearn.__version__,
-                 "params": {"max_iter": self.max_iter, "learning_rate": self.learning_rate,
-                            "stride": self.stride, "gcff_grid": [list(g) for g in self.gcff_grid],
-                            "gcff_iter": self.gcff_iter,
-                            "seed": self.seed},
-                 "thresholds": dict(self.thresholds_), "history": self.history,
-                 "classifier": self.classifier_}
-        path.write_bytes(MAGIC + pickle.dumps(state, protocol=4))
-        return path
+        manifest = {"params": self.get_params(), "features": list(self.feature_names),
+                    "thresholds": dict(self.thresholds_), "T": self.T, "history": self.history,
+                    "forest": {"depth": self._forest.depth, "baseline": self._forest.baseline},
+                    "trained_with": {"scikit-learn": sklearn.__version__}}
+        return write_checkpoint(path, CHECKPOINT_KIND, manifest, self._forest.arrays())
+
+    def get_params(self) -> dict:
+        """Constructor parameters (scikit-learn convention)."""
+        return {"max_iter": self.max_iter, "learning_rate": self.learning_rate, "stride": self.stride,
+                "gcff_grid": [list(g) for g in self.gcff_grid], "gcff_iter": self.gcff_iter, "seed": self.seed}
+
+    @property
+    def feature_names(self) -> tuple:
+        """Names of the pair features, in column order."""
+        return FEATURES[: len(FEATURES) - len(GCFF_GRID)] + tuple(f"gcff_{s}_{m}" for s, m in self.gcff_grid)
 
     @classmethod
     def load(cls, path) -> "AffinityDetector":
-        """Read a checkpoint written by :meth:`save` (a clear ValueError if it is not one)."""
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: checkpoint not found")
-        state = read_checkpoint(path)
-        if state is None:
-            raise ValueError(f"{path}: not an ospace affinity checkpoint of version {CHECKPOINT_VERSION}")
-        return cls.from_state(state)
+        """Read a checkpoint written by :meth:`save`; a :class:`~ospace_lib.checkpoint.CheckpointError`
+        if it is not one (nothing in it is executed)."""
+        manifest, arrays = read_checkpoint(path, CHECKPOINT_KIND)
+        return cls.from_checkpoint(manifest, arrays, path)
 
     @classmethod
-    def from_state(cls, state: dict) -> "AffinityDetector":
-        """The detector of a checkpoint's state, as :func:`read_checkpoint` returns it."""
-        det = cls(**state["params"])
-        det.classifier_ = state["classifier"]
-        det._forest = _Forest(det.classifier_)
-        det.thresholds_ = dict(state["thresholds"])
-        det.history = state["history"]
+    def from_checkpoint(cls, manifest: dict, arrays: dict, path="checkpoint") -> "AffinityDetector":
+        """The detector of a checkpoint's manifest and arrays (as :func:`read_checkpoint` returns them)."""
+        require(path, manifest, ("params", "features", "thresholds", "forest", "history"))
+        try:
+            det = cls(**manifest["params"])
+        except (TypeError, ValueError) as e:
+            raise CheckpointError(f"{path}: bad detector parameters ({e})") from None
+        if list(manifest["features"]) != list(det.feature_names):
+            raise CheckpointError(f"{path}: pair features {manifest['features']} are not this release's "
+                                  f"{list(det.feature_names)}")
+        th = manifest["thresholds"]
+        if (not isinstance(th, dict) or set(th) != set(T_KEYS)
+                or not all(isinstance(v, (int, float)) and 0 <= v <= 1 for v in th.values())):
+            raise CheckpointError(f"{path}: thresholds must be a probability for each of {T_KEYS}, got {th!r}")
+        try:
+            det._forest = _Forest.from_arrays(arrays, manifest["forest"].get("depth"),
+                                              manifest["forest"].get("baseline"), len(det.feature_names), str(path))
+        except (KeyError, TypeError, ValueError) as e:
+            raise CheckpointError(str(e) if str(path) in str(e) else f"{path}: bad tree arrays ({e})") from None
+        det.thresholds_ = {T: float(v) for T, v in th.items()}
+        det.T = manifest.get("T", "2/3")
+        det.history = manifest["history"]
         return det
 
     @classmethod
     def pretrained(cls) -> "AffinityDetector":
-        """The committed detector, trained on the training parts of Cocktail Party, Coffee
-        Break and SALSA (:data:`PRETRAINED_PATH`); ``make reproduce`` rebuilds it."""
-        if not PRETRAINED_PATH.is_file():
-            raise FileNotFoundError(f"{PRETRAINED_PATH.name}: no pretrained checkpoint in this installation; "
-                                    f"run `python -m ospace_lib pretrain` or `make reproduce`")
-        return cls.load(PRETRAINED_PATH)
+        """Deprecated: ``ospace_lib.pretrained("affinity")``."""
+        warnings.warn('AffinityDetector.pretrained() is deprecated: use ospace_lib.pretrained("affinity")',
+                      DeprecationWarning, stacklevel=2)
+        from ..registry import pretrained
 
-
-def read_checkpoint(path: Path):
-    """The state dict of an affinity checkpoint, or None if ``path`` is not one.
-
-    Only a file that starts with :data:`MAGIC` is unpickled, so other checkpoints (the
-    heatmap detector's torch files, loaded with ``weights_only``) never are.
-    """
-    with open(path, "rb") as fh:
-        if fh.read(len(MAGIC)) != MAGIC:
-            return None
-        data = fh.read()
-    try:
-        state = pickle.loads(data)
-    except Exception as e:
-        raise ValueError(f"{path}: a damaged ospace affinity checkpoint ({type(e).__name__}: {e})") from None
-    if not isinstance(state, dict) or state.get("kind") != CHECKPOINT_KIND or state.get("version") != CHECKPOINT_VERSION:
-        raise ValueError(f"{path}: not an ospace affinity checkpoint of version {CHECKPOINT_VERSION}")
-    return state
+        return pretrained("affinity")

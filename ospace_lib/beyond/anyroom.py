@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Sequence
 
 import numpy as np
@@ -35,12 +34,10 @@ from ..model import OSpaceNet
 from ..ospace import Grid, fit_stride, scene_offset
 from ..train import EarlyStopping, _person_loss, set_seed, tune_decoders
 
-__all__ = ["AnyRoomConfig", "fit_anyroom", "CANVAS", "PRETRAINED_PATH"]
+__all__ = ["AnyRoomConfig", "fit_anyroom", "CANVAS"]
 
 #: Side of the square canvas (metres).
 CANVAS = 16.0
-#: The committed detector for rooms of any size (``make reproduce`` rebuilds it).
-PRETRAINED_PATH = Path(__file__).parents[1] / "pretrained" / "anyroom.pt"
 
 
 @dataclass

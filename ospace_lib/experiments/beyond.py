@@ -94,18 +94,19 @@ def _pooled(data, names=ALL_DATASETS, cp_split="seq80"):
 def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
     """Train the put-forward detector on the seq80 training parts of every dataset (cut
     tuned on their validation parts) and save it, by default as the committed checkpoint
-    (:data:`ospace_lib.affinity.PRETRAINED_PATH`)."""
-    from ..beyond.affinity import PRETRAINED_PATH, AffinityDetector
+    (``ospace_lib.pretrained("affinity")``'s file)."""
+    from ..beyond.affinity import AffinityDetector
+    from ..registry import WEIGHTS
 
     data = {n: load_dataset(n) for n in ALL_DATASETS}
-    return AffinityDetector(seed=seed).fit(*_pooled(data)).save(PRETRAINED_PATH if path is None else path)
+    return AffinityDetector(seed=seed).fit(*_pooled(data)).save(WEIGHTS["affinity"].path if path is None else path)
 
 
 def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
     """Run every ``beyond-`` experiment; ``entry`` makes a results.json entry from a written
     prediction file (see reproduce). Unless ``quick``, rewrites both committed checkpoints."""
-    from ..beyond.affinity import PRETRAINED_PATH, AffinityDetector, FeatureCache
-    from ..beyond.anyroom import PRETRAINED_PATH as ANYROOM_PRETRAINED
+    from ..beyond.affinity import AffinityDetector, FeatureCache
+    from ..registry import WEIGHTS
     from ..beyond.anyroom import AnyRoomConfig, fit_anyroom
     from ..baselines.gcff import tune_gcff
     from ..train import TrainConfig, fit
@@ -148,7 +149,7 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
         entries += _write(det, data[n], HEATMAP_ANYROOM, "seq80", out, entry,
                           [("val", q["val"]), ("test", q["test"])])
     if not quick:
-        det.save(ANYROOM_PRETRAINED)
+        det.save(WEIGHTS["anyroom"].path)
     stamp(f"{HEATMAP_ANYROOM} seq80", t)
 
     # --- pair affinities: geometry alone, then with GCFF's co-memberships ----------------
@@ -170,7 +171,7 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
                 entries += _write_affinity(aff, data[n], PUT_FORWARD, "seq80", out, entry,
                                            [("val", q["val"]), ("test", q["test"])], cache)
             if not quick:
-                aff.save(PRETRAINED_PATH)
+                aff.save(WEIGHTS["affinity"].path)
         stamp(f"{PUT_FORWARD} {split}", t)
 
     # --- GCFF on SALSA: stride and mdl tuned on its training frames ----------------------
@@ -180,7 +181,7 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
     tr = [f for sl in q["train"] for f in salsa.frames[sl]][:: 4 if quick else SALSA_STEP]
     g, _ = tune_gcff(tr)
     pred = out / "preds" / "gcff-tuned-SALSA.jsonl"
-    write_predictions(pred, salsa.frames, g.predict(salsa.frames))
+    write_predictions(pred, salsa.frames, g.predict_frames(salsa.frames))
     for part, sl in (("all", slice(None)), ("val", q["val"]), ("test", q["test"])):
         e = entry("gcff-tuned", "gcff", "SALSA", "all" if part == "all" else "seq80", part, sl, pred)
         e["params"] = {"stride": g.stride, "mdl": g.mdl}

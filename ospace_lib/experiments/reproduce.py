@@ -66,7 +66,7 @@ def _gcff(out: Path, entry: _Entries) -> list:
             _log(f"skip GCFF on {name}: no published parameters (settings_gc.mat)")
             continue
         t = time.time()
-        groups = GCFF.for_dataset(ds).predict(ds.frames)
+        groups = GCFF.for_dataset(ds).predict_frames(ds.frames)
         pred = (out / "preds" / f"gcff-{_slug(name)}.jsonl")
         write_predictions(pred, ds.frames, groups)
         entries.append(entry("gcff", "gcff", name, "all", "all", slice(None), pred))

@@ -1,0 +1,174 @@
+"""Checkpoints that cannot run code: numpy arrays and a JSON manifest in one zip file.
+
+A checkpoint is an ``.npz``-style zip archive, stored uncompressed with fixed
+timestamps (so one detector always gives the same bytes and the same SHA-256):
+
+* ``manifest.json``: ``{"format": "ospace-checkpoint", "format_version": 2, "kind": ...,
+  "arrays": {name: {"dtype": ..., "shape": [...]}}, ...}`` plus whatever the detector
+  needs to rebuild itself (hyper-parameters, feature names, thresholds, training data);
+* one ``<name>.npy`` entry per array, read with ``allow_pickle=False``.
+
+:func:`read_checkpoint` checks the manifest, every array's dtype and shape against it,
+and that nothing else is in the file; anything else is refused with a
+:class:`CheckpointError` that names the file. No pickle is ever loaded: the checkpoints
+of earlier releases (a pickle behind an ``ospace-affinity-checkpoint`` header, or a torch
+file) are refused, with a word on how to rebuild them.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["CheckpointError", "write_checkpoint", "read_checkpoint", "peek_kind", "FORMAT", "FORMAT_VERSION"]
+
+FORMAT = "ospace-checkpoint"
+FORMAT_VERSION = 2
+MANIFEST = "manifest.json"
+#: Array dtypes a checkpoint may hold (no object arrays, so nothing to unpickle).
+DTYPES = ("float32", "float64", "int64", "int32", "bool", "uint8")
+_OLD_PICKLE_HEADER = b"ospace-affinity-checkpoint\n"
+_ZIP_MAGIC = b"PK\x03\x04"
+_EPOCH = (1980, 1, 1, 0, 0, 0)
+
+
+class CheckpointError(ValueError):
+    """A file is not a valid ospace checkpoint (the message names the file and why)."""
+
+
+def _json_default(o):
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, tuple):
+        return list(o)
+    raise TypeError(f"{type(o).__name__} is not JSON serialisable")
+
+
+def write_checkpoint(path, kind: str, manifest: dict, arrays: dict) -> Path:
+    """Write ``arrays`` (name -> ndarray) and ``manifest`` (JSON-able) as a checkpoint of ``kind``.
+
+    The bytes depend only on the content: entries sorted by name, stored, dated 1980-01-01.
+    """
+    path = Path(path)
+    spec = {}
+    blobs = {}
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        if a.dtype.name not in DTYPES:
+            raise TypeError(f"array {name!r}: dtype {a.dtype} cannot go in a checkpoint (use one of {DTYPES})")
+        spec[name] = {"dtype": a.dtype.name, "shape": list(a.shape)}
+        buf = io.BytesIO()
+        np.lib.format.write_array(buf, a, allow_pickle=False)
+        blobs[f"{name}.npy"] = buf.getvalue()
+    head = {"format": FORMAT, "format_version": FORMAT_VERSION, "kind": kind, "arrays": spec}
+    clash = set(head) & set(manifest)
+    if clash:
+        raise ValueError(f"manifest keys {sorted(clash)} are reserved")
+    text = json.dumps({**head, **manifest}, indent=1, sort_keys=True, default=_json_default)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED) as z:
+        for name, data in [(MANIFEST, text.encode())] + sorted(blobs.items()):
+            info = zipfile.ZipInfo(name, date_time=_EPOCH)
+            info.external_attr = 0o644 << 16
+            z.writestr(info, data)
+    tmp.replace(path)
+    return path
+
+
+def _refuse(path, why):
+    raise CheckpointError(f"{path}: {why}")
+
+
+def _open(path: Path) -> zipfile.ZipFile:
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: checkpoint not found")
+    with open(path, "rb") as fh:
+        start = fh.read(len(_OLD_PICKLE_HEADER))
+    if start == _OLD_PICKLE_HEADER:
+        _refuse(path, "a pickled checkpoint of an earlier release; it is not loaded, since unpickling can "
+                      "run code. Rebuild it with `python -m ospace_lib pretrain` (or retrain)")
+    if not start.startswith(_ZIP_MAGIC):
+        _refuse(path, "not an ospace checkpoint (expected a zip of .npy arrays and manifest.json; torch and "
+                      "pickle files of earlier releases are not loaded: retrain or rebuild them)")
+    try:
+        return zipfile.ZipFile(path)
+    except zipfile.BadZipFile as e:
+        _refuse(path, f"a damaged checkpoint ({e})")
+
+
+def _manifest(path, z) -> dict:
+    try:
+        m = json.loads(z.read(MANIFEST).decode())
+    except KeyError:
+        _refuse(path, f"not an ospace checkpoint: a zip archive without {MANIFEST} (torch files of earlier "
+                      "releases are not loaded: retrain or rebuild them)")
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        _refuse(path, f"{MANIFEST} is not valid JSON ({e})")
+    if not isinstance(m, dict) or m.get("format") != FORMAT:
+        _refuse(path, f"{MANIFEST} does not describe an {FORMAT}")
+    if m.get("format_version") != FORMAT_VERSION:
+        _refuse(path, f"checkpoint format version {m.get('format_version')!r}; this release reads {FORMAT_VERSION}")
+    if not isinstance(m.get("kind"), str) or not isinstance(m.get("arrays"), dict):
+        _refuse(path, f"{MANIFEST} lacks its kind or its arrays")
+    return m
+
+
+def peek_kind(path) -> str:
+    """The detector kind a checkpoint holds (its manifest only is read)."""
+    path = Path(path)
+    with _open(path) as z:
+        return _manifest(path, z)["kind"]
+
+
+def read_checkpoint(path, kind: str | None = None) -> tuple[dict, dict]:
+    """The manifest and the arrays of a checkpoint, all checked; ``kind``: the one expected.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no file.
+    CheckpointError
+        If it is not a checkpoint of this format (or not of ``kind``), an array's dtype or
+        shape differs from the manifest, or the archive holds anything else.
+    """
+    path = Path(path)
+    with _open(path) as z:
+        m = _manifest(path, z)
+        if kind is not None and m["kind"] != kind:
+            _refuse(path, f"a checkpoint of kind {m['kind']!r}, not {kind!r}")
+        spec = m["arrays"]
+        names = set(z.namelist())
+        want = {f"{n}.npy" for n in spec} | {MANIFEST}
+        if names != want:
+            extra, missing = sorted(names - want), sorted(want - names)
+            _refuse(path, f"archive entries differ from the manifest (extra {extra}, missing {missing})")
+        arrays = {}
+        for name, s in spec.items():
+            if not isinstance(s, dict) or s.get("dtype") not in DTYPES or not isinstance(s.get("shape"), list):
+                _refuse(path, f"array {name!r}: bad entry in the manifest ({s!r})")
+            try:
+                with z.open(f"{name}.npy") as fh:
+                    a = np.lib.format.read_array(fh, allow_pickle=False)
+            except ValueError as e:
+                _refuse(path, f"array {name!r} cannot be read without pickle ({e})")
+            if a.dtype.name != s["dtype"] or list(a.shape) != s["shape"]:
+                _refuse(path, f"array {name!r} is {a.dtype.name} {list(a.shape)}, the manifest says "
+                              f"{s['dtype']} {s['shape']}")
+            arrays[name] = a
+    return m, arrays
+
+
+def require(path, manifest: dict, keys) -> None:
+    """Refuse a manifest without each of ``keys``."""
+    missing = [k for k in keys if k not in manifest]
+    if missing:
+        _refuse(path, f"{MANIFEST} lacks {missing}")

@@ -1,0 +1,151 @@
+"""Pretrained detectors, and loading any checkpoint: :func:`pretrained` and :func:`load`.
+
+Each committed detector has a :class:`Weights` entry in :data:`WEIGHTS`, in the manner
+of torchvision's weights: its file, the file's SHA-256 (checked before loading), the
+data it was trained on and the F1 measured by ``make reproduce`` (``reports/results.json``;
+a test keeps the two in step). ``make reproduce`` or ``python -m ospace_lib pretrain``
+rebuild the files byte for byte.
+
+>>> import ospace_lib
+>>> det = ospace_lib.pretrained()                      # the detector put forward
+>>> det.predict([[0, 0], [1.2, 0]], [0.0, 3.1416]).groups
+[[0, 1]]
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .checkpoint import CheckpointError, peek_kind, read_checkpoint
+
+__all__ = ["Weights", "WEIGHTS", "PRETRAINED_DIR", "pretrained", "load"]
+
+#: Where the committed checkpoints live (inside the installed package).
+PRETRAINED_DIR = Path(__file__).parent / "pretrained"
+
+_TRAINED_ON = ("the seq80 training parts of Cocktail Party, Coffee Break Seq1 and Seq2 and SALSA (every third "
+               "SALSA frame); tuned on their validation parts")
+
+
+@dataclass(frozen=True)
+class Weights:
+    """One committed detector.
+
+    Attributes
+    ----------
+    name : str
+        The name :func:`pretrained` takes.
+    file : str
+        File name under :data:`PRETRAINED_DIR`.
+    kind : str
+        The checkpoint kind (its manifest's ``kind``).
+    sha256 : str
+        The file's SHA-256.
+    trained_on : str
+    f1 : dict
+        ``{"<dataset> <split> <part>": {"2/3": F1, "1": F1}}``, each F1 with the decisions
+        tuned for that T, as ``reports/results.json`` has it (rounded to 3 digits).
+    description : str
+    """
+
+    name: str
+    file: str
+    kind: str
+    sha256: str
+    trained_on: str
+    f1: dict = field(default_factory=dict)
+    description: str = ""
+
+    @property
+    def path(self) -> Path:
+        return PRETRAINED_DIR / self.file
+
+    def verify(self) -> Path:
+        """The file's path, once its SHA-256 is the registered one."""
+        if not self.path.is_file():
+            raise FileNotFoundError(f"{self.path}: the pretrained detector {self.name!r} is missing from this "
+                                    "installation (rebuild it with `python -m ospace_lib pretrain` or `make reproduce`)")
+        digest = hashlib.sha256(self.path.read_bytes()).hexdigest()
+        if digest != self.sha256:
+            raise CheckpointError(f"{self.path}: SHA-256 {digest} is not the registered {self.sha256} of "
+                                  f"{self.name!r}; the file was changed (rebuild it, or update the registry "
+                                  "after `make reproduce`)")
+        return self.path
+
+
+#: The committed detectors, by name.
+WEIGHTS = {
+    "affinity": Weights(
+        name="affinity", file="affinity.npz", kind="ospace-affinity",
+        sha256="55cee8144f4f8c96e4e2b1b1e7e1e24ac72b99133eaef54718bb0e2737eb75df",
+        trained_on=_TRAINED_ON,
+        f1={"CocktailParty seq80 test": {"2/3": 0.977, "1": 0.789},
+            "CoffeeBreak/Seq1 seq80 test": {"2/3": 0.782, "1": 0.483},
+            "CoffeeBreak/Seq2 seq80 test": {"2/3": 0.963, "1": 0.923},
+            "SALSA seq80 test": {"2/3": 0.851, "1": 0.690}},
+        description="The detector put forward (beyond-affinity): gradient-boosted trees score every pair of "
+                    "people, average linkage cuts them into groups. Any room, any floor frame; no room map."),
+    "anyroom": Weights(
+        name="anyroom", file="anyroom.npz", kind="ospace-heatmap",
+        sha256="60c4815ea2ec7f55e7c5a8fec42272ce1c052d783c59fc87d03a7c27e03b54f9",
+        trained_on=_TRAINED_ON,
+        f1={"CocktailParty seq80 test": {"2/3": 0.802, "1": 0.453},
+            "CoffeeBreak/Seq1 seq80 test": {"2/3": 0.377, "1": 0.215},
+            "CoffeeBreak/Seq2 seq80 test": {"2/3": 0.486, "1": 0.443},
+            "SALSA seq80 test": {"2/3": 0.549, "1": 0.243}},
+        description="The paper's o-space heatmap network on a 16 m grid centred on the people "
+                    "(beyond-anyroom), with a per-person head; returns the heatmap in extras."),
+}
+
+
+def _loaders():
+    # imported here: the detectors import the checkpoint module, not this one
+    from .beyond.affinity import AffinityDetector
+    from .detector import GroupDetector
+
+    return {"ospace-affinity": AffinityDetector, "ospace-heatmap": GroupDetector}
+
+
+def load(path):
+    """The detector in a checkpoint of any kind (nothing in the file is executed).
+
+    Parameters
+    ----------
+    path : str or Path
+        A file written by a detector's ``save`` (``train``, ``pretrain``, ``reproduce``).
+
+    Raises
+    ------
+    FileNotFoundError
+    CheckpointError
+        If the file is not a checkpoint of this release (old pickles included), or its
+        kind is unknown.
+    """
+    path = Path(path)
+    kind = peek_kind(path)
+    loaders = _loaders()
+    if kind not in loaders:
+        raise CheckpointError(f"{path}: unknown detector kind {kind!r}; this release reads {sorted(loaders)}")
+    manifest, arrays = read_checkpoint(path, kind)
+    return loaders[kind].from_checkpoint(manifest, arrays, path)
+
+
+def pretrained(name: str = "affinity", *, T=None):
+    """A committed detector, its file checked against the registry first.
+
+    Parameters
+    ----------
+    name : {"affinity", "anyroom"}
+        See :data:`WEIGHTS`. ``"affinity"`` (default) is the detector put forward.
+    T : {"2/3", "1"}, optional
+        The match threshold its decisions should be tuned for (default ``"2/3"``).
+    """
+    if name not in WEIGHTS:
+        raise ValueError(f"no pretrained detector {name!r}; have {sorted(WEIGHTS)}")
+    w = WEIGHTS[name]
+    det = load(w.verify())
+    if T is not None:
+        det.T = T
+    return det

@@ -1,0 +1,162 @@
+"""Checkpoints cannot run code, are checked on the way in, and the registry keeps its word."""
+
+import hashlib
+import io
+import json
+import pickle
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ospace_lib
+from ospace_lib.checkpoint import CheckpointError, read_checkpoint, write_checkpoint
+from ospace_lib.registry import WEIGHTS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class _Payload:
+    """Unpickling this writes a file: the proof that a loader ran code."""
+
+    def __init__(self, target):
+        self.target = str(target)
+
+    def __reduce__(self):
+        return (Path.write_text, (Path(self.target), "pwned"))
+
+
+def test_an_old_pickled_checkpoint_is_refused_and_runs_nothing(tmp_path):
+    target = tmp_path / "written-by-the-pickle.txt"
+    hostile = tmp_path / "hostile.pkl"
+    hostile.write_bytes(b"ospace-affinity-checkpoint\n" + pickle.dumps({"kind": "ospace-affinity", "x": _Payload(target)}))
+    # the payload works: unpickling it does write the file
+    pickle.loads(hostile.read_bytes()[27:])
+    assert target.read_text() == "pwned"
+    target.unlink()
+    for loader in (ospace_lib.load, ospace_lib.AffinityDetector.load, ospace_lib.GroupDetector.load):
+        with pytest.raises(CheckpointError, match="hostile.pkl: a pickled checkpoint of an earlier release"):
+            loader(hostile)
+    assert not target.exists()
+
+
+def test_a_pickle_hidden_in_an_array_is_refused(tmp_path):
+    target = tmp_path / "written.txt"
+    good = ospace_lib.pretrained("affinity").save(tmp_path / "good.npz")
+    # swap one array for an object array whose pickle writes a file
+    evil = tmp_path / "evil.npz"
+    with zipfile.ZipFile(good) as src, zipfile.ZipFile(evil, "w") as dst:
+        for name in src.namelist():
+            data = src.read(name)
+            if name == "value.npy":
+                buf = io.BytesIO()
+                np.lib.format.write_array(buf, np.array([_Payload(target)], dtype=object), allow_pickle=True)
+                data = buf.getvalue()
+            dst.writestr(name, data)
+    with pytest.raises(CheckpointError, match="evil.npz: array 'value' cannot be read without pickle"):
+        ospace_lib.load(evil)
+    assert not target.exists()
+
+
+def test_torch_files_and_junk_are_refused(tmp_path):
+    import torch
+
+    pt = tmp_path / "model.pt"
+    torch.save({"version": 1}, pt)
+    junk = tmp_path / "junk.bin"
+    junk.write_bytes(b"not a checkpoint at all")
+    for path in (pt, junk):
+        with pytest.raises(CheckpointError, match=f"{path.name}: not an ospace checkpoint"):
+            ospace_lib.load(path)
+    with pytest.raises(FileNotFoundError, match="checkpoint not found"):
+        ospace_lib.load(tmp_path / "nothing.npz")
+
+
+def _rewrite(src, dst, manifest=None, arrays=None, extra=None):
+    m, a = read_checkpoint(src)
+    m = manifest(m) if manifest else m
+    a = arrays(a) if arrays else a
+    kind = m.pop("kind")
+    for k in ("format", "format_version", "arrays"):
+        m.pop(k)
+    write_checkpoint(dst, kind, m, a)
+    if extra:
+        with zipfile.ZipFile(dst, "a") as z:
+            z.writestr(extra, b"surprise")
+    return dst
+
+
+def test_the_manifest_and_the_arrays_are_checked(tmp_path):
+    good = ospace_lib.pretrained("affinity").save(tmp_path / "good.npz")
+    cases = {
+        "features": (lambda m: {**m, "features": m["features"][::-1]}, None, None, "pair features"),
+        "threshold": (lambda m: {**m, "thresholds": {"2/3": 3.0, "1": 0.5}}, None, None, "thresholds must be"),
+        "kind": (lambda m: {**m, "kind": "ospace-mystery"}, None, None, "unknown detector kind 'ospace-mystery'"),
+        "index": (None, lambda a: {**a, "left": a["left"] + 10 ** 6}, None, "tree arrays are inconsistent"),
+        "missing": (None, lambda a: {k: v for k, v in a.items() if k != "roots"}, None, "bad tree arrays"),
+        "extra": (None, None, "notes.txt", r"entries differ from the manifest \(extra \['notes.txt'\]"),
+        "params": (lambda m: {**m, "params": {**m["params"], "colour": "red"}}, None, None, "bad detector parameters"),
+    }
+    for name, (man, arr, extra, message) in cases.items():
+        path = _rewrite(good, tmp_path / f"{name}.npz", man, arr, extra)
+        with pytest.raises(CheckpointError, match=message):
+            ospace_lib.load(path)
+    # a shape that disagrees with the manifest
+    bad = tmp_path / "shape.npz"
+    with zipfile.ZipFile(good) as src, zipfile.ZipFile(bad, "w") as dst:
+        for name in src.namelist():
+            data = src.read(name)
+            if name == "manifest.json":
+                m = json.loads(data)
+                m["arrays"]["roots"]["shape"] = [1]
+                data = json.dumps(m).encode()
+            dst.writestr(name, data)
+    with pytest.raises(CheckpointError, match="array 'roots' is int64"):
+        ospace_lib.load(bad)
+    # heatmap checkpoints: a weight of the wrong shape
+    hm = ospace_lib.pretrained("anyroom").save(tmp_path / "hm.npz")
+    broken = _rewrite(hm, tmp_path / "hm-broken.npz",
+                      arrays=lambda a: {**a, "net/head.0.bias": np.zeros(3, np.float32)})
+    with pytest.raises(CheckpointError, match="not a consistent heatmap checkpoint"):
+        ospace_lib.load(broken)
+
+
+def test_no_object_arrays_can_be_written(tmp_path):
+    with pytest.raises(TypeError, match="cannot go in a checkpoint"):
+        write_checkpoint(tmp_path / "x.npz", "ospace-affinity", {}, {"a": np.array([object()])})
+
+
+@pytest.mark.parametrize("name", sorted(WEIGHTS))
+def test_registry_entries_match_their_files_and_the_report(name):
+    w = WEIGHTS[name]
+    assert w.path.is_file(), w.path
+    assert hashlib.sha256(w.path.read_bytes()).hexdigest() == w.sha256
+    assert read_checkpoint(w.path)[0]["kind"] == w.kind
+    results = json.loads((ROOT / "reports" / "results.json").read_text())["experiments"]
+    put = {"affinity": "beyond-affinity", "anyroom": "beyond-anyroom"}[name]
+    for key, f1 in w.f1.items():
+        ds, split, part = key.split(" ")
+        for T, v in f1.items():
+            entry = next(e for e in results if e["name"] == put + ("" if T == "2/3" else "-T1")
+                         and e["dataset"] == ds and e["split"] == split and e["part"] == part)
+            assert round(entry[f"T={T}"]["f1"], 3) == v, (key, T)
+
+
+def test_registry_refuses_a_changed_file(tmp_path, monkeypatch):
+    import ospace_lib.registry as reg
+
+    copy = tmp_path / "affinity.npz"
+    data = bytearray(WEIGHTS["affinity"].path.read_bytes())
+    data[len(data) // 2] ^= 0xFF                     # one byte of one tree array changed
+    copy.write_bytes(bytes(data))
+    monkeypatch.setattr(reg, "PRETRAINED_DIR", tmp_path)
+    with pytest.raises(CheckpointError, match="SHA-256 .* is not the registered"):
+        reg.pretrained("affinity")
+    with pytest.raises(ValueError, match="no pretrained detector 'mystery'"):
+        reg.pretrained("mystery")
+
+
+def test_pretrained_takes_a_T():
+    det = ospace_lib.pretrained("affinity", T="1")
+    assert det.T == "1" and ospace_lib.pretrained().T == "2/3"

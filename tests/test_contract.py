@@ -1,0 +1,161 @@
+"""Every detector against the one contract (in the spirit of scikit-learn's check_estimator).
+
+Each detector of the library runs the same checks: what ``predict`` returns, empty and
+one-person frames, ``predict_frames`` agreeing with ``predict``, the one way to pick T,
+moving and turning the floor (for the detectors that claim it), the same errors for bad
+input, and a checkpoint that loads back to the same groups.
+"""
+
+import numpy as np
+import pytest
+
+import ospace_lib
+from ospace_lib import Detection, Detector
+from ospace_lib.baselines.gcff import GCFF
+from ospace_lib.datasets import seq_split
+from ospace_lib.train import TrainConfig, fit
+
+#: name -> (floor may move, floor may turn): what each detector promises
+INVARIANCE = {"gcff": (True, True), "affinity": (True, True), "anyroom": (True, False), "paper": (False, False)}
+
+
+@pytest.fixture(scope="module")
+def detectors(cocktail):
+    s = seq_split(len(cocktail))
+    paper = fit(cocktail.frames[s["train"]][::8], cocktail.frames[s["val"]], cocktail.extent, None,
+                TrainConfig(epochs=2, patience=2, seed=0, flips=False), progress=False)
+    return {"gcff": GCFF(stride=0.7, mdl=3.0), "affinity": ospace_lib.pretrained("affinity"),
+            "anyroom": ospace_lib.pretrained("anyroom"), "paper": paper}
+
+
+@pytest.fixture(params=sorted(INVARIANCE))
+def named(request, detectors):
+    det = detectors[request.param]
+    det.T = "2/3"
+    yield request.param, det
+    det.T = "2/3"
+
+
+def _frames(cocktail):
+    return cocktail.frames[250:290]
+
+
+def test_predict_returns_a_detection(named, cocktail):
+    name, det = named
+    assert isinstance(det, Detector)
+    for f in _frames(cocktail)[::5]:
+        d = det.predict(f.xy, f.yaw)
+        assert isinstance(d, Detection)
+        assert d.labels.shape == (f.n_people,) and d.labels.dtype == np.int64
+        assert d.centres.shape == (len(d.groups), 2)
+        assert all(len(g) >= 2 and g == sorted(g) for g in d.groups)
+        assert [g[0] for g in d.groups] == sorted(g[0] for g in d.groups)
+        for k, g in enumerate(d.groups):
+            assert set(np.flatnonzero(d.labels == k)) == set(g)
+            # an o-space centre lies near its members
+            assert np.linalg.norm(d.centres[k] - f.xy[g].mean(axis=0)) < 1.5, name
+        assert np.all(d.labels >= -1) and set(d.labels[d.labels >= 0]) == set(range(len(d.groups)))
+
+
+def test_empty_and_one_person_frames(named):
+    _, det = named
+    for xy, yaw in ((np.zeros((0, 2)), np.zeros(0)), ([], []), ([[1.0, 2.0]], [0.3])):
+        d = det.predict(xy, yaw)
+        assert d.groups == [] and d.centres.shape == (0, 2)
+        assert d.labels.tolist() == [-1] * len(yaw)
+
+
+def test_predict_frames_agrees_with_predict(named, cocktail):
+    _, det = named
+    frames = _frames(cocktail)
+    batch = det.predict_frames(frames)
+    assert len(batch) == len(frames)
+    assert batch == [det.predict(f.xy, f.yaw).id_groups(f.ids) for f in frames]
+    assert det.predict_frames(cocktail.subset(slice(250, 290))) == batch   # a Dataset works too
+
+
+def test_one_way_to_pick_T(named, cocktail):
+    _, det = named
+    frames = _frames(cocktail)
+    assert det.T == "2/3"
+    exact = det.predict_frames(frames, T="1")
+    assert det.T == "2/3"                                   # a per-call T changes nothing else
+    for spelling in ("1", "T=1", 1):
+        det.T = spelling
+        assert det.T == "1"
+        assert det.predict_frames(frames) == exact
+    det.T = "2/3"
+    for bad in ("1/2", "0.5", None, "three"):
+        with pytest.raises(ValueError, match="T must be '2/3' or '1'"):
+            det.T = bad
+        if bad is not None:
+            with pytest.raises(ValueError, match="T must be '2/3' or '1'"):
+                det.predict(frames[0].xy, frames[0].yaw, T=bad)
+
+
+def test_moving_and_turning_the_floor(named, cocktail):
+    name, det = named
+    moves, turns = INVARIANCE[name]
+    frames = _frames(cocktail)
+    base = det.predict_frames(frames)
+    a = 0.9
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    moved = [f.replace(xy=f.xy + [31.0, -12.5]) for f in frames]
+    turned = [f.replace(xy=f.xy @ R.T, yaw=f.yaw + a) for f in frames]
+    if moves:
+        assert det.predict_frames(moved) == base
+        d0, d1 = det.predict(frames[7].xy, frames[7].yaw), det.predict(moved[7].xy, moved[7].yaw)
+        assert np.allclose(d0.centres + [31.0, -12.5], d1.centres, atol=1e-4)
+    if turns:
+        assert det.predict_frames(turned) == base
+    if not (moves or turns):
+        # a detector bound to its training room says so when handed another room
+        with pytest.raises(ValueError, match="trained for the room"):
+            det.predict_frames(frames, room_extent=(0.0, 0.0, 99.0, 99.0))
+
+
+BAD = [
+    (np.array([[0.0, np.nan], [1.0, 1.0]]), np.zeros(2), "finite"),
+    (np.zeros((2, 2)), np.array([0.0, np.inf]), "finite"),
+    (np.zeros((3, 2)), np.zeros(2), "3 positions but 2 orientations"),
+    (np.zeros((2, 3)), np.zeros(2), r"shape \(P, 2\)"),       # transposed (2, P): refused, not reshaped
+    (np.zeros(4), np.zeros(2), r"shape \(P, 2\)"),
+    ([["a", "b"]], [0.0], "must be numbers"),
+    (np.zeros((2, 2)), np.zeros((2, 1)), r"shape \(P,\)"),
+]
+
+
+@pytest.mark.parametrize("xy,yaw,message", BAD)
+def test_the_same_errors_for_bad_input(named, xy, yaw, message):
+    _, det = named
+    with pytest.raises(ValueError, match=message):
+        det.predict(xy, yaw)
+
+
+def test_a_checkpoint_gives_back_the_same_groups(named, cocktail, tmp_path):
+    name, det = named
+    if not hasattr(det, "save"):
+        assert name == "gcff"          # GCFF is two numbers, nothing to save
+        return
+    det.T = "1"
+    path = det.save(tmp_path / f"{name}.npz")
+    again = ospace_lib.load(path)
+    assert type(again) is type(det) and again.T == "1"
+    frames = _frames(cocktail)
+    for T in ("2/3", "1"):
+        assert again.predict_frames(frames, T=T) == det.predict_frames(frames, T=T)
+    assert path.read_bytes() == again.save(tmp_path / "twice.npz").read_bytes()   # same detector, same bytes
+
+
+def test_detection_checks_itself():
+    Detection(labels=[0, 0, -1], groups=[[0, 1]], centres=[[0.5, 0.0]])
+    with pytest.raises(ValueError, match="labels do not match"):
+        Detection(labels=[0, -1, 0], groups=[[0, 1]], centres=[[0.5, 0.0]])
+    with pytest.raises(ValueError, match="1 groups but 0 centres"):
+        Detection(labels=[0, 0], groups=[[0, 1]], centres=np.zeros((0, 2)))
+    with pytest.raises(ValueError, match="not two or more"):
+        Detection(labels=[0, -1], groups=[[0]], centres=[[0.0, 0.0]])
+    d = Detection(labels=[-1, 0, 0], groups=[[1, 2]], centres=[[0.5, 0.0]], extras={"heatmap": np.zeros((2, 2))})
+    assert d.id_groups([7, 3, 5]) == [(3, 5)]
+    with pytest.warns(DeprecationWarning, match="attributes"):
+        assert d["groups"] == [[1, 2]] and d["heatmap"].shape == (2, 2)
