@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Sequence
 
 import numpy as np
@@ -128,6 +128,55 @@ class EarlyStopping:
         net.eval()
 
 
+def train_epochs(net, opt, epochs: int, batches, val_loss, stopper: EarlyStopping, desc: str = "train",
+                 progress: bool = True) -> dict:
+    """The one epoch loop of every heatmap trainer (:func:`fit`, :func:`~ospace_lib.beyond.anyroom.fit_anyroom`).
+
+    Parameters
+    ----------
+    net : torch.nn.Module
+    opt : torch.optim.Optimizer
+    epochs : int
+        At most this many epochs.
+    batches : callable
+        ``batches()`` yields ``(loss, batch_size)`` for each minibatch of one epoch (it
+        draws that epoch's shuffle and augmentation); the loop steps the optimiser.
+    val_loss : callable
+        ``val_loss()`` (called under ``torch.no_grad`` with the net in eval mode) returns
+        the validation loss that drives ``stopper``.
+    stopper : EarlyStopping
+        Keeps the best weights; they are restored at the end.
+
+    Returns
+    -------
+    dict
+        ``{"train_loss": [...], "val_loss": [...]}``, one value an epoch.
+    """
+    from tqdm import tqdm  # not tqdm.auto: it warns on stderr in kernels without ipywidgets
+
+    history = {"train_loss": [], "val_loss": []}
+    bar = tqdm(range(epochs), desc=desc, unit="epoch", disable=not progress, leave=False)
+    for _ in bar:
+        net.train()
+        total, n = 0.0, 0
+        for loss, size in batches():
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += loss.item() * size
+            n += size
+        net.eval()
+        with torch.no_grad():
+            vl = val_loss()
+        history["train_loss"].append(total / n)
+        history["val_loss"].append(vl)
+        bar.set_postfix(train=f"{total / n:.4f}", val=f"{vl:.4f}")
+        if stopper.step(net, vl):
+            break
+    stopper.restore(net)
+    return history
+
+
 def tune_decoders(det: GroupDetector, frames: Sequence, use_T: str = "2/3") -> dict:
     """Tune a decoder for each T on ``frames`` (validation), keep ``use_T``'s as the
     detector's; returns the tuned F1 of each."""
@@ -157,8 +206,6 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
         The overhead map of the room (row 0 at the smallest y). None, or
         ``config.use_room=False``: no room features.
     """
-    from tqdm import tqdm  # not tqdm.auto: it warns on stderr in kernels without ipywidgets
-
     cfg = config or TrainConfig()
     set_seed(cfg.seed)
     t0 = time.time()
@@ -191,12 +238,9 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
     # foreach: the update over all tensors at once; faster on the CPU than the default loop, same numbers
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)
     gen = torch.Generator().manual_seed(cfg.seed)
-    stopper, history = EarlyStopping(cfg.patience, 1e-6), {"train_loss": [], "val_loss": []}
-    bar = tqdm(range(cfg.epochs), desc="train", unit="epoch", disable=not progress, leave=False)
-    for epoch in bar:
-        net.train()
+
+    def batches():
         perm = torch.randperm(len(tr[0]), generator=gen)
-        total = 0.0
         for s in range(0, len(perm), cfg.batch_size):
             b = perm[s:s + cfg.batch_size]
             x, m, r, y, wb, off, grp = (t[b] for t in tr)
@@ -204,19 +248,13 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
             loss = (((out - y) ** 2).mean(dim=1) * wb).sum() / wb.sum()
             if per is not None:
                 loss = loss + cfg.person_weight * _person_loss(per, off, grp, m)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total += loss.item() * len(b)
-        net.eval()
-        with torch.no_grad():
-            vl = float(((net(*va[:3]) - va[3]) ** 2).mean()) if len(va[0]) else float("nan")
-        history["train_loss"].append(total / len(perm))
-        history["val_loss"].append(vl)
-        bar.set_postfix(train=f"{total / len(perm):.4f}", val=f"{vl:.4f}")
-        if stopper.step(net, vl):
-            break
-    stopper.restore(net)
+            yield loss, len(b)
+
+    def val_loss():
+        return float(((net(*va[:3]) - va[3]) ** 2).mean()) if len(va[0]) else float("nan")
+
+    history = train_epochs(net, opt, cfg.epochs, batches, val_loss, EarlyStopping(cfg.patience, 1e-6),
+                           "train", progress)
 
     stride = fit_stride(train_frames, cfg.D)
     det = GroupDetector(net=net, grid=grid, normalizer=normalizer, room_encoder=room_enc,
@@ -231,7 +269,7 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
 
 def train_cli(args) -> None:
     """``python -m ospace_lib train ...``: see :mod:`ospace_lib.cli`."""
-    from .datasets import load_dataset, seq_split
+    from .datasets import load_dataset
     from .experiments.splits import dataset_room_image, split_parts
 
     if len(args.data) != 1:

@@ -32,7 +32,7 @@ from ..detector import GroupDetector
 from ..features import MAX_PEOPLE, N_BUCKETS, Normalizer
 from ..model import OSpaceNet
 from ..ospace import Grid, fit_stride, scene_offset
-from ..train import EarlyStopping, _person_loss, set_seed, tune_decoders
+from ..train import EarlyStopping, _person_loss, set_seed, train_epochs, tune_decoders
 
 __all__ = ["AnyRoomConfig", "fit_anyroom", "CANVAS"]
 
@@ -151,8 +151,6 @@ def fit_anyroom(train_frames: Sequence, val_frames: Sequence, config: AnyRoomCon
     ``val_frames`` drive early stopping; decoding is tuned on ``tune_frames`` (default:
     the validation frames).
     """
-    from tqdm import tqdm
-
     cfg = config or AnyRoomConfig()
     set_seed(cfg.seed)
     t0 = time.time()
@@ -171,36 +169,27 @@ def fit_anyroom(train_frames: Sequence, val_frames: Sequence, config: AnyRoomCon
     net = OSpaceNet(grid.n_cells, 0, cfg.widths, cfg.hidden, 0.0, person_head=cfg.person_head)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, foreach=True)
     gen = torch.Generator().manual_seed(cfg.seed)
-    stopper = EarlyStopping(cfg.patience, 1e-7)
-    history = {"train_loss": [], "val_loss": []}
-    bar = tqdm(range(cfg.epochs), desc="train any-room", unit="epoch", disable=not progress, leave=False)
     n = tr[0].shape[0]
-    for epoch in bar:
-        net.train()
+
+    def batches():
+        # each epoch: a fresh rotation, reflection, shift and jitter of every scene
         xy, yaw = _augment(tr[0], tr[1], tr[2], cfg, gen, centre)
         hm, off, grp = _targets(xy, yaw, tr[2], tr[3], grid_xy, cfg.D, cfg.sigma)
         x = _features(xy, yaw, tr[2], nm, ns)
         perm = torch.randperm(n, generator=gen)
-        total = 0.0
         for s in range(0, n, cfg.batch_size):
             b = perm[s:s + cfg.batch_size]
             out, per = net.forward_all(x[b], tr[2][b])
             loss = ((out - hm[b]) ** 2).mean()
             if per is not None:
                 loss = loss + cfg.person_weight * _person_loss(per, off[b], grp[b], tr[2][b])
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total += loss.item() * len(b)
-        net.eval()
-        with torch.no_grad():
-            vl = float(((net(va_x, va[2]) - va_hm) ** 2).mean())
-        history["train_loss"].append(total / n)
-        history["val_loss"].append(vl)
-        bar.set_postfix(train=f"{total / n:.4f}", val=f"{vl:.4f}")
-        if stopper.step(net, vl):
-            break
-    stopper.restore(net)
+            yield loss, len(b)
+
+    def val_loss():
+        return float(((net(va_x, va[2]) - va_hm) ** 2).mean())
+
+    history = train_epochs(net, opt, cfg.epochs, batches, val_loss, EarlyStopping(cfg.patience, 1e-7),
+                           "train any-room", progress)
     stride = fit_stride(train_frames, cfg.D)
     det = GroupDetector(net=net, grid=grid, normalizer=norm, D=cfg.D, stride=stride,
                         config={**asdict(cfg), "scene_centred": True}, history=history,
