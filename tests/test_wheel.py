@@ -26,8 +26,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PRETRAINED = ROOT / "ospace_lib" / "pretrained"
 
-pytestmark = pytest.mark.slow
-
 # What the setuptools build reads: pyproject.toml, the readme it names, the package.
 # Any of the optional files a later build might use are taken along when they exist.
 BUILD_INPUTS = ["pyproject.toml", "README.md", "ospace_lib"]
