@@ -5,6 +5,7 @@ import sys
 import pytest
 
 from ospace_lib.cli import main
+from ospace_lib.reference import PUBLISHED_GCFF
 
 
 def run(*args):
@@ -12,11 +13,7 @@ def run(*args):
     return p.returncode, p.stdout, p.stderr
 
 
-@pytest.mark.parametrize("name,f23,f1", [
-    ("CocktailParty", 0.848, 0.640),
-    ("CoffeeBreak/Seq1", 0.770, 0.451),
-    ("CoffeeBreak/Seq2", 0.944, 0.731),
-])
+@pytest.mark.parametrize("name,f23,f1", [(n, v["T=2/3"][2], v["T=1"][2]) for n, v in PUBLISHED_GCFF.items()])
 def test_predict_gcff_then_score_reproduces_published(name, f23, f1, tmp_path, load_named, capsys):
     ds = load_named(name)
     out = tmp_path / "pred.jsonl"

@@ -8,16 +8,13 @@ import pytest
 from ospace_lib.baselines.gcff import GCFF, MAX_EXACT_LABELS, _costs, _solve_exact, _solve_expansion, labels_to_groups
 from ospace_lib.datasets import Frame
 from ospace_lib.metrics import score_both
+from ospace_lib.reference import PUBLISHED_GCFF
 
 from conftest import _load_or_skip
 
 # Setti et al. 2015, original code, settings_gc.mat, all annotated frames:
 # (T=2/3 P, R, F1), (T=1 P, R, F1)
-PUBLISHED = {
-    "CocktailParty": ((0.840, 0.856, 0.848), (0.634, 0.646, 0.640)),
-    "CoffeeBreak/Seq1": ((0.749, 0.793, 0.770), (0.441, 0.461, 0.451)),
-    "CoffeeBreak/Seq2": ((0.913, 0.979, 0.944), (0.711, 0.753, 0.731)),
-}
+PUBLISHED = {name: (v["T=2/3"], v["T=1"]) for name, v in PUBLISHED_GCFF.items()}
 # Cocktail Party: last 32 annotated frames, and 5 sequential folds of 64 frames (F1 T=2/3, T=1)
 TEST_PART = (0.968, 0.781)
 FOLDS = [(0.759, 0.496), (0.910, 0.687), (0.807, 0.565), (0.827, 0.674), (0.938, 0.777)]

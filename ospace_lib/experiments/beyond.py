@@ -25,6 +25,7 @@ from pathlib import Path
 from ..datasets import load_dataset
 from .splits import dataset_room_image, split_parts
 from ..predictions import write_predictions
+from ..reference import DANTE_MEAN, FOLD_TARGET
 
 __all__ = ["beyond_runs", "beyond_markdown", "build_pretrained", "OTHER_DATASETS", "PUT_FORWARD"]
 
@@ -240,9 +241,11 @@ def beyond_markdown(ex, find, fmt) -> list:
     if rows:
         mean = [sum(r[i] for r in rows) / len(rows) for i in range(4)]
         lines.append("| mean | " + " | ".join(f"{v:.3f}" for v in mean) + " |")
-        lines += ["", f"Targets: mean F1 at least 0.90 (T=2/3) and 0.76 (T=1); DANTE's saved fold results "
-                  f"average about 0.865 / 0.703. Measured: {mean[0]:.3f} / {mean[1]:.3f} -> "
-                  + ("met." if mean[0] >= 0.90 and mean[1] >= 0.76 else "not met."), ""]
+        t23, t1 = FOLD_TARGET["T=2/3"], FOLD_TARGET["T=1"]
+        lines += ["", f"Targets: mean F1 at least {t23:.2f} (T=2/3) and {t1:.2f} (T=1); DANTE's authors' saved "
+                  f"results average {DANTE_MEAN[0]:.3f} / {DANTE_MEAN[1]:.3f} over their five folds (their "
+                  f"protocol, not these folds). Measured: {mean[0]:.3f} / {mean[1]:.3f} -> "
+                  + ("met." if mean[0] >= t23 and mean[1] >= t1 else "not met."), ""]
     lines += ["### One model for every room: test parts (sequential 80/10/10 of each dataset)", "",
               "| dataset | model | model T=2/3 | model T=1 | GCFF T=2/3 | GCFF T=1 | GCFF parameters |",
               "|---|---|---|---|---|---|---|"]

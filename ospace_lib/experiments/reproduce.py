@@ -15,15 +15,11 @@ from pathlib import Path
 
 from ..datasets import KNOWN_DATASETS, DatasetError, load_dataset
 from ..predictions import score_prediction_file, write_predictions
+from ..reference import PAPER_TEST_DROP, PAPER_VAL_F1, PUBLISHED_GCFF
 
-__all__ = ["reproduce", "render_markdown", "PUBLISHED_GCFF"]
+__all__ = ["reproduce", "render_markdown"]
 
 #: GCFF's published scores over all annotated frames (datasets README), F1 at T=2/3, T=1.
-PUBLISHED_GCFF = {
-    "CocktailParty": {"T=2/3": (0.840, 0.856, 0.848), "T=1": (0.634, 0.646, 0.640)},
-    "CoffeeBreak/Seq1": {"T=2/3": (0.749, 0.793, 0.770), "T=1": (0.441, 0.461, 0.451)},
-    "CoffeeBreak/Seq2": {"T=2/3": (0.913, 0.979, 0.944), "T=1": (0.711, 0.753, 0.731)},
-}
 
 
 def _log(msg):
@@ -82,8 +78,6 @@ def _gcff(out: Path, entry: _Entries) -> list:
     return entries
 
 
-#: The paper's reported validation F1 (Discussion section): T=2/3 and T=1.
-PAPER_VAL_F1 = {"T=2/3": 0.82, "T=1": 0.69}
 
 #: For each model experiment: the decoder tuned for F1 at this T, and the suffix of its name.
 TUNED = (("2/3", ""), ("1", "-T1"))
@@ -153,7 +147,7 @@ def _paper_tables(ex) -> list:
             if a and b:
                 lines.append(f"| {name} | {part} | {a['frames'][0]}:{a['frames'][1]} | {_fmt(a['T=2/3'])} | {_fmt(b['T=1'])} |")
     lines += ["", f"The paper reports validation F1 {PAPER_VAL_F1['T=2/3']:.2f} (T=2/3) and {PAPER_VAL_F1['T=1']:.2f} (T=1) "
-              "for its unweighted model, a test F1 about 30 % lower, and that weighting multi-group frames "
+              f"for its unweighted model, a test F1 about {100 * PAPER_TEST_DROP:.0f} % lower, and that weighting multi-group frames "
               "trades a little validation F1 for a little test F1.", ""]
     lines += _claims(ex)
     folds = [(_find(ex, name="paper-unweighted", split=f"cv5-fold{k}", part="test"),
@@ -181,7 +175,7 @@ def _claims(ex) -> list:
     v23, v1 = f("paper-unweighted", "val", "T=2/3"), f("paper-unweighted", "val", "T=1")
     near = abs(v23 - PAPER_VAL_F1["T=2/3"]) <= 0.05 and abs(v1 - PAPER_VAL_F1["T=1"]) <= 0.05
     reached = v23 >= PAPER_VAL_F1["T=2/3"] and v1 >= PAPER_VAL_F1["T=1"]
-    out.append(f"- *Validation near 0.82 / 0.69*: we measure {v23:.3f} / {v1:.3f}: "
+    out.append(f"- *Validation near {PAPER_VAL_F1['T=2/3']:.2f} / {PAPER_VAL_F1['T=1']:.2f}*: we measure {v23:.3f} / {v1:.3f}: "
                + ("confirmed" if near or reached else "refuted") + (" (at or above the paper's numbers)." if reached else "."))
     t23, t1 = f("paper-unweighted", "test", "T=2/3"), f("paper-unweighted", "test", "T=1")
     drop = 1 - t23 / v23 if v23 else 0.0
