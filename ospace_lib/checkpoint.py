@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["CheckpointError", "write_checkpoint", "read_checkpoint", "peek_kind", "FORMAT", "FORMAT_VERSION"]
+__all__ = ["CheckpointError", "write_checkpoint", "read_checkpoint", "peek_kind", "register_kind", "load_any",
+           "FORMAT", "FORMAT_VERSION"]
 
 FORMAT = "ospace-checkpoint"
 FORMAT_VERSION = 2
@@ -34,6 +35,8 @@ DTYPES = ("float32", "float64", "int64", "int32", "bool", "uint8")
 _OLD_PICKLE_HEADER = b"ospace-affinity-checkpoint\n"
 _ZIP_MAGIC = b"PK\x03\x04"
 _EPOCH = (1980, 1, 1, 0, 0, 0)
+#: kind -> the detector class that reads it (each detector module registers its own).
+_KINDS = {}
 
 
 class CheckpointError(ValueError):
@@ -172,3 +175,23 @@ def require(path, manifest: dict, keys) -> None:
     missing = [k for k in keys if k not in manifest]
     if missing:
         _refuse(path, f"{MANIFEST} lacks {missing}")
+
+
+def register_kind(kind: str):
+    """Class decorator: checkpoints of ``kind`` load through this class's ``from_checkpoint``."""
+    def deco(cls):
+        if _KINDS.get(kind, cls) is not cls:
+            raise ValueError(f"checkpoint kind {kind!r} is already read by {_KINDS[kind].__name__}")
+        _KINDS[kind] = cls
+        return cls
+    return deco
+
+
+def load_any(path):
+    """The detector in a checkpoint of any registered kind (see :func:`ospace_lib.load`)."""
+    path = Path(path)
+    kind = peek_kind(path)
+    if kind not in _KINDS:
+        _refuse(path, f"unknown detector kind {kind!r}; this release reads {sorted(_KINDS)}")
+    manifest, arrays = read_checkpoint(path, kind)
+    return _KINDS[kind].from_checkpoint(manifest, arrays, path)

@@ -75,9 +75,28 @@ def cmd_score(args):
 
 
 def cmd_train(args):
-    from .train import train_cli
+    from .datasets import load_dataset
+    from .experiments.splits import dataset_room_image, split_parts
+    from .augment import FLIPS
+    from .train import TrainConfig, fit
 
-    train_cli(args)
+    if len(args.data) != 1:
+        raise CliError("training on several rooms at once is not supported yet: give one --data")
+    ds = load_dataset(args.data[0])
+    parts = split_parts(len(ds), args.split)
+    cfg = TrainConfig(seed=args.seed, weighted=args.weighted, tune_T=args.tune_T,
+                      D=ds.stride if ds.stride else 0.7)
+    if args.epochs:
+        cfg.epochs = args.epochs
+    train = [f for sl in parts["train"] for f in ds.frames[sl]]
+    val = ds.frames[parts["val"]]
+    det = fit(train, val, ds.extent, dataset_room_image(ds, train), cfg, source=ds.name)
+    det.save(args.out)
+    h = det.history
+    print(f"trained {len(train)} frames x {len(FLIPS) if cfg.flips else 1} flips in {h['seconds']:.0f} s "
+          f"(best epoch {h['best_epoch']}); validation F1 after tuning for each T: "
+          f"{h['val_f1_tuned']['2/3']:.3f} (T=2/3), {h['val_f1_tuned']['1']:.3f} (T=1); predictions use T={cfg.tune_T}'s; "
+          f"wrote {args.out}")
 
 
 def cmd_pretrain(args):

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from .augment import FLIPS, flip_name
-from .checkpoint import CheckpointError, read_checkpoint, require, write_checkpoint
+from .checkpoint import CheckpointError, load_any, peek_kind, read_checkpoint, register_kind, require, write_checkpoint
 from .decode import Decoder
 from .detection import T_KEYS, Detection, Detector, as_frames
 from .features import MAX_PEOPLE, Normalizer, encode_scenes
@@ -34,6 +34,7 @@ CHECKPOINT_KIND = "ospace-heatmap"
 _ORIGINAL = (False, False)
 
 
+@register_kind(CHECKPOINT_KIND)
 @dataclass(eq=False)
 class GroupDetector(Detector):
     """Detect conversational groups with a trained o-space heatmap network.
@@ -203,14 +204,10 @@ class GroupDetector(Detector):
         A checkpoint of another detector kind loads too, with a DeprecationWarning: use
         :func:`ospace_lib.load`, which reads every kind.
         """
-        from .checkpoint import peek_kind
-
         if peek_kind(path) != CHECKPOINT_KIND:
             warnings.warn("GroupDetector.load of a non-heatmap checkpoint is deprecated: use ospace_lib.load(path)",
                           DeprecationWarning, stacklevel=2)
-            from .registry import load
-
-            return load(path)
+            return load_any(path)
         manifest, arrays = read_checkpoint(path, CHECKPOINT_KIND)
         return cls.from_checkpoint(manifest, arrays, path)
 

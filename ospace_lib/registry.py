@@ -18,7 +18,7 @@ import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .checkpoint import CheckpointError, peek_kind, read_checkpoint
+from .checkpoint import CheckpointError, load_any
 
 __all__ = ["Weights", "WEIGHTS", "PRETRAINED_DIR", "pretrained", "load"]
 
@@ -100,14 +100,6 @@ WEIGHTS = {
 }
 
 
-def _loaders():
-    # imported here: the detectors import the checkpoint module, not this one
-    from .beyond.affinity import AffinityDetector
-    from .detector import GroupDetector
-
-    return {"ospace-affinity": AffinityDetector, "ospace-heatmap": GroupDetector}
-
-
 def load(path):
     """The detector in a checkpoint of any kind (nothing in the file is executed).
 
@@ -123,13 +115,7 @@ def load(path):
         If the file is not a checkpoint of this release (old pickles included), or its
         kind is unknown.
     """
-    path = Path(path)
-    kind = peek_kind(path)
-    loaders = _loaders()
-    if kind not in loaders:
-        raise CheckpointError(f"{path}: unknown detector kind {kind!r}; this release reads {sorted(loaders)}")
-    manifest, arrays = read_checkpoint(path, kind)
-    return loaders[kind].from_checkpoint(manifest, arrays, path)
+    return load_any(path)
 
 
 def pretrained(name: str = "affinity", *, T=None):

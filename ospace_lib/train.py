@@ -22,7 +22,7 @@ from .features import MAX_PEOPLE, Normalizer, encode_scenes
 from .model import OSpaceNet, RoomEncoder
 from .ospace import Grid, fit_stride, frame_heatmap, person_targets
 
-__all__ = ["TrainConfig", "example_weights", "flipped_examples", "fit", "train_cli", "set_seed",
+__all__ = ["TrainConfig", "example_weights", "flipped_examples", "fit", "train_epochs", "set_seed",
            "EarlyStopping", "tune_decoders"]
 
 
@@ -265,27 +265,3 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
     det.history.update({"best_epoch": int(np.argmin(history["val_loss"])), "val_f1_tuned": tuned_f1,
                         "seconds": time.time() - t0})
     return det
-
-
-def train_cli(args) -> None:
-    """``python -m ospace_lib train ...``: see :mod:`ospace_lib.cli`."""
-    from .datasets import load_dataset
-    from .experiments.splits import dataset_room_image, split_parts
-
-    if len(args.data) != 1:
-        raise ValueError("training on several rooms at once is not supported yet: give one --data")
-    ds = load_dataset(args.data[0])
-    parts = split_parts(len(ds), args.split)
-    cfg = TrainConfig(seed=args.seed, weighted=args.weighted, tune_T=args.tune_T,
-                      D=ds.stride if ds.stride else 0.7)
-    if args.epochs:
-        cfg.epochs = args.epochs
-    train = [f for sl in parts["train"] for f in ds.frames[sl]]
-    val = ds.frames[parts["val"]]
-    det = fit(train, val, ds.extent, dataset_room_image(ds, train), cfg, source=ds.name)
-    det.save(args.out)
-    h = det.history
-    print(f"trained {len(train)} frames x {len(FLIPS) if cfg.flips else 1} flips in {h['seconds']:.0f} s "
-          f"(best epoch {h['best_epoch']}); validation F1 after tuning for each T: "
-          f"{h['val_f1_tuned']['2/3']:.3f} (T=2/3), {h['val_f1_tuned']['1']:.3f} (T=1); predictions use T={cfg.tune_T}'s; "
-          f"wrote {args.out}")

@@ -28,7 +28,7 @@ from typing import Sequence
 import numpy as np
 
 from ..baselines.gcff import GCFF
-from ..checkpoint import CheckpointError, read_checkpoint, require, write_checkpoint
+from ..checkpoint import CheckpointError, read_checkpoint, register_kind, require, write_checkpoint
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..validation import check_positions
 from ..groups import labels_to_groups
@@ -280,6 +280,7 @@ class FeatureCache:
         return hit[1]
 
 
+@register_kind(CHECKPOINT_KIND)
 class AffinityDetector(Detector):
     """A group detector that learns which pairs of people share an o-space.
 
