@@ -1,6 +1,6 @@
 """Latency of the committed pair-affinity detector for robots (one frame at a time).
 
-Target (issue: beyond the paper): ``GroupDetector.load(path).predict(xy, yaw)`` at most
+Target: ``ospace_lib.load(path).predict(xy, yaw)`` (or ``ospace_lib.pretrained()``) at most
 5 ms for one frame on the CPU. Timed on every frame of Cocktail Party (6 people) and, for
 a crowd, SALSA (18 people, reported). Exits non-zero when the target is missed.
 
@@ -24,13 +24,13 @@ def _time_frames(det, frames):
 
 
 def main():
-    from ospace_lib import GroupDetector, load_dataset
-    from ospace_lib.beyond.affinity import PRETRAINED_PATH
+    import ospace_lib
+    from ospace_lib import load_dataset
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--model", default=str(PRETRAINED_PATH))
+    ap.add_argument("--model", default=str(ospace_lib.WEIGHTS["affinity"].path))
     args = ap.parse_args()
-    det = GroupDetector.load(args.model)
+    det = ospace_lib.load(args.model)
     print(f"model: {args.model} ({type(det).__name__})")
     cp = load_dataset("CocktailParty")
     med, p90 = _time_frames(det, cp.frames)

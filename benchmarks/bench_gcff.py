@@ -42,13 +42,13 @@ DATASETS = ["CocktailParty", "CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA"]
 def time_frames(model, frames, repeats=3):
     """Per-frame times in ms: the best of ``repeats`` runs of each frame."""
     for f in frames:  # warm-up
-        model.predict_frame(f.xy, f.yaw)
+        model.partition(f.xy, f.yaw)
     out = np.empty(len(frames))
     for k, f in enumerate(frames):
         best = np.inf
         for _ in range(repeats):
             t0 = time.perf_counter()
-            model.predict_frame(f.xy, f.yaw)
+            model.partition(f.xy, f.yaw)
             best = min(best, time.perf_counter() - t0)
         out[k] = best * 1e3
     return out
@@ -74,7 +74,7 @@ def main() -> int:
         else:
             model, note = fallback, "Cocktail Party's (none published)"
         ms = time_frames(model, d.frames)
-        sc = score_both([f.groups for f in d.frames], model.predict(d))
+        sc = score_both([f.groups for f in d.frames], model.predict_frames(d))
         people = max(f.n_people for f in d.frames)
         print(f"{name:18s} {len(d):6d} {people:6d} {np.median(ms):9.3f} {np.percentile(ms, 90):7.3f}"
               f"  {sc['T=2/3'].f1:.3f} / {sc['T=1'].f1:.3f}    {note}: stride {model.stride:g} m, mdl {model.mdl:g} m²")

@@ -23,7 +23,7 @@ def main():
     args = ap.parse_args()
 
     from ospace_lib.datasets import load_dataset, seq_split
-    from ospace_lib.detector import GroupDetector
+    import ospace_lib
     from ospace_lib.experiments.splits import dataset_room_image
     from ospace_lib.train import TrainConfig, fit
 
@@ -34,10 +34,10 @@ def main():
     print(f"torch threads: {torch.get_num_threads()}")
     single_target = 10.0
     if args.pretrained:
-        det = GroupDetector.pretrained(kind="heatmap")
+        det = ospace_lib.pretrained("anyroom")
         single_target = 5.0
     elif args.model:
-        det = GroupDetector.load(args.model)
+        det = ospace_lib.load(args.model)
     else:
         t = time.perf_counter()
         det = fit(train, val, ds.extent, dataset_room_image(ds, train), TrainConfig(D=ds.stride), progress=False)
