@@ -8,25 +8,31 @@ Two on-disk formats are read, chosen by what a folder holds:
 
 Inside the library everything is metres and radians, angles wrapped to (-pi, pi].
 Every problem with a file is a :class:`DatasetError` that names the file and the frame
-or line; nothing is dropped silently.
+or line; nothing is dropped silently. A file whose numbers look like the wrong unit
+(centimetres where metres are expected, degrees for radians) loads, with one
+:class:`~ospace_lib.validation.UnitsWarning` for the file that names the fix.
 """
 
 from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass, field
+import warnings
+from dataclasses import InitVar, dataclass, field
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
-from .validation import check_positions, wrap_angle
+from .validation import (UNIT_FIXES, UnitsWarning, _stacklevel_outside_library, check_ids, check_positions,
+                         units_problems, wrap_angle)
 
 __all__ = [
     "DatasetError",
     "Frame",
     "check_positions",
+    "check_ids",
+    "UnitsWarning",
     "Dataset",
     "KNOWN_DATASETS",
     "load_dataset",
@@ -61,13 +67,25 @@ class Frame:
     ----------
     timestamp : int, float or str
         The frame's timestamp exactly as the file spells it (used to match predictions).
-    ids : ndarray of int, shape (P,)
-    xy : ndarray of float, shape (P, 2)
+    ids : array_like of int, shape (P,)
+        One distinct integer a person; whole-number floats (``3.0``) are accepted and
+        stored as int64 (:func:`~ospace_lib.validation.check_ids`).
+    xy : array_like of float, shape (P, 2)
         Floor positions in metres.
-    yaw : ndarray of float, shape (P,)
-        Orientations in radians, wrapped to (-pi, pi].
+    yaw : array_like of float, shape (P,)
+        Orientations in radians; stored wrapped to (-pi, pi].
     groups : tuple of tuple of int, or None
         True groups as tuples of ids, singletons included; None when not annotated.
+    check_units : bool, default True
+        Warn (:class:`~ospace_lib.validation.UnitsWarning`) when the positions look like
+        centimetres or the orientations like degrees. Not stored; the file loaders turn
+        it off and warn once per file instead.
+
+    Raises
+    ------
+    ValueError
+        Naming the timestamp, when the positions or orientations are not finite numbers
+        of shapes (P, 2) and (P,), or the ids are not P distinct integers.
     """
 
     timestamp: object
@@ -75,14 +93,20 @@ class Frame:
     xy: np.ndarray
     yaw: np.ndarray
     groups: tuple | None = None
+    check_units: InitVar[bool] = True
 
-    def __post_init__(self):
-        xy, yaw = check_positions(self.xy, self.yaw)
-        object.__setattr__(self, "ids", np.asarray(self.ids, dtype=np.int64).reshape(-1))
+    def __post_init__(self, check_units):
+        where = f"frame {self.timestamp!r}"
+        # the raw yaw is checked (units included) before it is wrapped: 270 degrees wrapped
+        # to radians would no longer look like degrees
+        xy, yaw = check_positions(self.xy, self.yaw, where=where, check_units=check_units)
+        try:
+            ids = check_ids(self.ids, len(xy))
+        except ValueError as e:
+            raise ValueError(f"{where}: {e}") from None
+        object.__setattr__(self, "ids", ids)
         object.__setattr__(self, "xy", xy)
         object.__setattr__(self, "yaw", wrap_angle(yaw))
-        if len(self.ids) != len(xy):
-            raise ValueError(f"frame {self.timestamp!r}: {len(self.ids)} ids for {len(xy)} people")
 
     @property
     def n_people(self) -> int:
@@ -189,13 +213,38 @@ class Dataset:
 # validation shared by both formats
 
 
+def _check_ids(src, where, ids):
+    """:func:`check_ids` with the file and the frame (or line) in its message."""
+    try:
+        return check_ids(ids)
+    except ValueError as e:
+        raise DatasetError(f"{src}: {where}: {e}") from None
+
+
 def _check_frame(src, where, ids, xy, yaw):
     if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(yaw))):
         bad = ids[~(np.isfinite(xy).all(axis=1) & np.isfinite(yaw))]
         raise DatasetError(f"{src}: {where}: non-finite position or orientation for id(s) {bad.tolist()}")
-    uniq, counts = np.unique(ids, return_counts=True)
-    if np.any(counts > 1):
-        raise DatasetError(f"{src}: {where}: duplicate person id(s) {uniq[counts > 1].tolist()}")
+    _check_ids(src, where, ids)
+
+
+class _UnitsTally:
+    """Frames of one file whose numbers look like the wrong unit, reported in one warning
+    a problem (instead of one a frame) by :meth:`warn`."""
+
+    def __init__(self, src):
+        self.src, self.n, self.hits = src, 0, {}
+
+    def add(self, where, xy, yaw):
+        self.n += 1
+        for kind in units_problems(xy, yaw):
+            first, count = self.hits.get(kind, (where, 0))
+            self.hits[kind] = (first, count + 1)
+
+    def warn(self):
+        for kind, (first, count) in self.hits.items():
+            warnings.warn(f"{self.src}: {UNIT_FIXES[kind]} ({count} of {self.n} frames look so, the first "
+                          f"{first})", UnitsWarning, stacklevel=_stacklevel_outside_library())
 
 
 def _check_groups(src, where, ids, groups, notes):
@@ -307,7 +356,7 @@ def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
             raise DatasetError(f"{gpath}: {where}: groups are not lists of ids ({e})") from None
         groups_at[t] = (groups, where)
 
-    frames, notes = [], []
+    frames, notes, units = [], [], _UnitsTally(fpath)
     for k, (t, cell) in enumerate(zip(ts.tolist(), feats)):
         if annotated_only and t not in groups_at:
             continue
@@ -321,18 +370,17 @@ def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
             raise DatasetError(f"{fpath}: {where}: features are not numeric") from None
         if a.ndim != 2 or a.shape[1] < 4:
             raise DatasetError(f"{fpath}: {where}: expected an N x 4 matrix [id x y orientation], got shape {a.shape}")
-        ids = a[:, 0]
-        if not np.all(np.isfinite(ids)) or np.any(ids != np.round(ids)):
-            raise DatasetError(f"{fpath}: {where}: person ids must be integers")
-        ids = ids.astype(np.int64)
+        ids = _check_ids(fpath, where, a[:, 0])
         xy = a[:, 1:3] / CM_PER_M
         yaw = a[:, 3]
         _check_frame(fpath, where, ids, xy, yaw)
+        units.add(where, xy, yaw)
         groups = None
         if t in groups_at:
             groups, gwhere = groups_at[t]
             groups = _check_groups(gpath, gwhere, ids, groups, notes)
-        frames.append(Frame(timestamp=t, ids=ids, xy=xy, yaw=yaw, groups=groups))
+        frames.append(Frame(timestamp=t, ids=ids, xy=xy, yaw=yaw, groups=groups, check_units=False))
+    units.warn()
 
     stride = mdl = None
     spath = folder / "settings_gc.mat"
@@ -451,7 +499,7 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
         if ts not in feat_ts:
             raise DatasetError(f"{gpath}: {where}: timestamp {ts} has no line in {fpath.name}")
 
-    frames, notes = [], []
+    frames, notes, units = [], [], _UnitsTally(fpath)
     for n, ts, ids, xy, yaw in rows:
         groups = None
         if ts in groups_at:
@@ -459,7 +507,10 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
             groups = _check_groups(gpath, gwhere, ids, groups, notes)
         elif annotated_only:
             continue
-        frames.append((float(ts), Frame(timestamp=_num(ts), ids=ids, xy=xy, yaw=yaw, groups=groups)))
+        units.add(f"line {n}", xy, yaw)
+        frames.append((float(ts), Frame(timestamp=_num(ts), ids=ids, xy=xy, yaw=yaw, groups=groups,
+                                        check_units=False)))
+    units.warn()
     frames.sort(key=lambda p: p[0])  # time order (SALSA's file ends with an out-of-order line)
     frames = [f for _, f in frames]
     return Dataset(name=name, frames=frames, extent=_extent_from_data(frames), extent_source="data",

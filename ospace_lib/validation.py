@@ -1,19 +1,52 @@
 """The one boundary check: every array a user hands the library passes through here.
 
-A frame's positions and orientations (:func:`check_positions`), angles wrapped to
+A frame's positions and orientations (:func:`check_positions`, which also warns about
+units, :func:`units_problems`), person ids (:func:`check_ids`), angles wrapped to
 (-pi, pi] (:func:`wrap_angle`), and the room geometry's extents, point arrays, positive
-numbers and image sizes. Each check returns clean float arrays or raises a
+numbers and image sizes. Each check returns clean arrays or raises a
 :class:`ValueError` that says what was expected and what was given.
+
+Values that are valid numbers but probably in the wrong unit (centimetres for metres,
+degrees for radians) are not refused: they raise a :class:`UnitsWarning` that names the
+fix.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import sys
+import warnings
 
 import numpy as np
 
-__all__ = ["wrap_angle", "check_positions", "check_extent", "check_points", "check_positive",
+__all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
+           "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "check_extent", "check_points", "check_positive",
            "check_image_size"]
+
+#: Positions whose typical nearest-neighbour distance (the median over people of the
+#: distance to their nearest neighbour) is above this many metres look like centimetres.
+#: People in a room stand about 0.5 to 3 m from their nearest neighbour.
+CM_SUSPECT_M = 10.0
+
+#: Orientations look like degrees when one is larger in magnitude than this (radians)
+#: and all of them are whole numbers.
+DEG_SUSPECT_RAD = 2 * np.pi + 0.01
+
+#: The problem and its fix, by the key :func:`units_problems` reports it under.
+UNIT_FIXES = {
+    "centimetres": "positions look like centimetres: divide by 100",
+    "degrees": "orientations look like degrees: use numpy.radians",
+}
+
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+# above this many people the nearest neighbours come from a k-d tree, not a P x P matrix
+_DENSE_NN_MAX = 512
+
+
+class UnitsWarning(UserWarning):
+    """Positions or orientations that look like the wrong unit (the message names the fix)."""
 
 
 def wrap_angle(a):
@@ -23,11 +56,35 @@ def wrap_angle(a):
     return np.where(w <= -np.pi, w + 2 * np.pi, w)
 
 
-def check_positions(xy, yaw) -> tuple[np.ndarray, np.ndarray]:
-    """One frame's positions (P, 2) in metres and orientations (P,) in radians as float
-    arrays; a ValueError if a value is not a finite number, if ``xy`` is not (P, 2) (a
-    transposed (2, P) array is refused, not silently reshaped) or the lengths differ.
-    An empty frame may be given as any empty arrays."""
+def check_positions(xy, yaw, *, where: str | None = None, check_units: bool = True
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """One frame's positions and orientations as float arrays.
+
+    Parameters
+    ----------
+    xy : array_like, shape (P, 2)
+        Floor positions in metres. A transposed (2, P) array is refused, not silently
+        reshaped.
+    yaw : array_like, shape (P,)
+        Orientations in radians (any range; they are not wrapped here).
+    where : str, optional
+        Where the frame comes from (e.g. ``"frame 12.5"``); it starts the warning.
+    check_units : bool, default True
+        Warn (:class:`UnitsWarning`) when the values look like centimetres or degrees
+        (:func:`units_problems`).
+
+    Returns
+    -------
+    xy : ndarray of float, shape (P, 2)
+    yaw : ndarray of float, shape (P,)
+        An empty frame may be given as any empty arrays; it comes back as (0, 2) and (0,).
+
+    Raises
+    ------
+    ValueError
+        If a value is not a finite number, the shapes are not (P, 2) and (P,), or the
+        lengths differ.
+    """
     try:
         xy = np.asarray(xy, dtype=float)
         yaw = np.asarray(yaw, dtype=float)
@@ -43,7 +100,146 @@ def check_positions(xy, yaw) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"{len(xy)} positions but {len(yaw)} orientations")
     if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(yaw))):
         raise ValueError("positions and orientations must be finite (no NaN or inf)")
+    if check_units:
+        for problem in units_problems(xy, yaw).values():
+            warnings.warn(f"{where}: {problem}" if where else problem, UnitsWarning,
+                          stacklevel=_stacklevel_outside_library())
     return xy, yaw
+
+
+def _stacklevel_outside_library() -> int:
+    """The ``stacklevel`` for a ``warnings.warn`` in the function that calls this one so
+    the warning points at the first caller outside ospace_lib (the user's line, not the
+    library's). A dataclass's generated ``__init__`` called from library code (``Frame``'s)
+    counts as library code."""
+    frame, level, inside = sys._getframe(1), 1, True
+    while frame is not None:
+        code = frame.f_code
+        inside = code.co_filename.startswith(_PACKAGE_DIR) or (
+            inside and code.co_filename == "<string>" and code.co_name == "__init__")
+        if not inside:
+            return level
+        frame, level = frame.f_back, level + 1
+    return max(level - 1, 1)
+
+
+def _median_nearest_neighbour(xy: np.ndarray) -> float:
+    """The median over people of the distance to their nearest neighbour (NaN below 2 people)."""
+    P = len(xy)
+    if P < 2:
+        return float("nan")
+    if P <= _DENSE_NN_MAX:
+        d = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
+        np.fill_diagonal(d, np.inf)
+        nn = d.min(axis=1)
+    else:
+        from scipy.spatial import cKDTree
+
+        nn = cKDTree(xy).query(xy, k=2)[0][:, 1]
+    return float(np.median(nn))
+
+
+def units_problems(xy, yaw) -> dict[str, str]:
+    """Why one frame's (already checked) positions and orientations look like the wrong unit.
+
+    Two heuristics, each cheap and silent on every frame of the four published datasets:
+
+    * centimetres: the median over people of the distance to their nearest neighbour is
+      over :data:`CM_SUSPECT_M` (10 m). Needs two people or more.
+    * degrees: some ``|yaw|`` is over :data:`DEG_SUSPECT_RAD` (2 pi + 0.01) and every
+      orientation is a whole number.
+
+    Parameters
+    ----------
+    xy : ndarray of float, shape (P, 2)
+    yaw : ndarray of float, shape (P,)
+
+    Returns
+    -------
+    dict of str to str
+        ``"centimetres"`` and/or ``"degrees"`` to a sentence that starts with the fix
+        (:data:`UNIT_FIXES`) and then says what was measured; empty when nothing looks wrong.
+    """
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    yaw = np.asarray(yaw, dtype=float).reshape(-1)
+    out = {}
+    nn = _median_nearest_neighbour(xy)
+    if nn > CM_SUSPECT_M:
+        out["centimetres"] = (f"{UNIT_FIXES['centimetres']} (expected metres; the median distance from a "
+                              f"person to their nearest neighbour is {nn:.4g}, over {CM_SUSPECT_M:g} m)")
+    if yaw.size and np.max(np.abs(yaw)) > DEG_SUSPECT_RAD and np.all(yaw == np.round(yaw)):
+        out["degrees"] = (f"{UNIT_FIXES['degrees']} (expected radians; every orientation is a whole number "
+                          f"and the largest |yaw| is {np.max(np.abs(yaw)):g}, over 2 pi)")
+    return out
+
+
+def check_ids(ids, n: int | None = None) -> np.ndarray:
+    """Person ids as a 1-D int64 array: whole numbers, each person their own.
+
+    Parameters
+    ----------
+    ids : array_like, shape (P,)
+        Integers, floats that are whole numbers (``3.0``, as MATLAB files give them) or
+        strings of integers (``"7"``).
+    n : int, optional
+        The number of people the ids are for (the frame's positions); checked when given.
+
+    Returns
+    -------
+    ndarray of int64, shape (P,)
+
+    Raises
+    ------
+    ValueError
+        If an id is fractional, NaN or infinite, a boolean, a string that is not an
+        integer or too large for int64 (the message lists those values), if ids repeat (it
+        lists the repeated ids), if ``ids`` is not 1-D, or if there are not ``n`` of them.
+    """
+    a = np.asarray(ids)
+    if a.size == 0:
+        a = a.reshape(0)
+    if a.ndim != 1:
+        raise ValueError(f"person ids must have shape (P,), one id a person; got {a.shape}")
+    if a.dtype.kind == "b":
+        raise ValueError(f"person ids must be integers, got booleans {a.tolist()}")
+    if a.dtype.kind in "iu":
+        if a.dtype.kind == "u" and a.size and a.max() > np.iinfo(np.int64).max:
+            raise ValueError(f"person ids must fit in int64, got {a[a > np.iinfo(np.int64).max].tolist()}")
+        out = a.astype(np.int64)
+    elif a.dtype.kind == "f":
+        bad = ~np.isfinite(a) | (a != np.round(a)) | (np.abs(a) >= 2.0**63)
+        if np.any(bad):
+            raise ValueError(f"person ids must be integers (whole numbers), got {a[bad].tolist()}")
+        out = a.astype(np.int64)
+    else:  # strings, objects, mixtures
+        vals, bad = [], []
+        for v in a.tolist():
+            try:
+                if isinstance(v, (bool, np.bool_)):
+                    raise TypeError
+                if isinstance(v, (str, bytes)):
+                    iv = int(v.strip())
+                else:
+                    fv = float(v)
+                    iv = int(fv)
+                    if iv != fv:
+                        raise ValueError
+                if not -(2**63) <= iv < 2**63:
+                    raise ValueError
+            except (TypeError, ValueError, OverflowError):
+                bad.append(v)
+                continue
+            vals.append(iv)
+        if bad:
+            raise ValueError(f"person ids must be integers, got {bad}")
+        out = np.array(vals, dtype=np.int64)
+    srt = np.sort(out)
+    repeated = srt[1:][srt[1:] == srt[:-1]]
+    if repeated.size:
+        raise ValueError(f"duplicate person ids {np.unique(repeated).tolist()}: each person needs their own id")
+    if n is not None and len(out) != n:
+        raise ValueError(f"{len(out)} ids for {n} people")
+    return out
 
 
 def check_extent(extent) -> tuple:
