@@ -82,6 +82,24 @@ def test_find_dataset_errors(tmp_path, monkeypatch):
         find_dataset(tmp_path / "absent")
 
 
+def test_a_missing_dataset_skips_locally_and_fails_under_ci(tmp_path, monkeypatch):
+    from conftest import require_dataset, under_ci
+
+    monkeypatch.setenv("OSPACE_DATA", str(tmp_path))
+    monkeypatch.setenv("OSPACE_CACHE", str(tmp_path / "cache"))
+    monkeypatch.delenv("CI", raising=False)
+    with pytest.raises(pytest.skip.Exception, match="dataset 'SALSA' not found"):
+        require_dataset("SALSA")
+    for value in ("true", "True", "1", "yes"):
+        monkeypatch.setenv("CI", value)
+        assert under_ci()
+        with pytest.raises(pytest.fail.Exception, match=rf"under CI \(CI='{value}'\).*dataset 'SALSA' not found"
+                                                         rf".*OSPACE_DATA \(now '{tmp_path}'\)"):
+            require_dataset("SALSA")
+    for value in ("", "false", "0"):
+        assert not under_ci({"CI": value})
+
+
 # ------------------------------------------------------------------------------ bad input
 
 
@@ -117,7 +135,8 @@ def test_small_gcff_folder_loads(tmp_path):
 @pytest.mark.parametrize("bad,match", [
     ([[1, np.nan, 100, 0.0], [2, 200, 100, 0.0]], "non-finite"),
     ([[1, 100, 100, np.inf], [2, 200, 100, 0.0]], "non-finite"),
-    ([[1, 100, 100, 0.0], [1, 200, 100, 0.0]], "duplicate person id"),
+    ([[1, 100, 100, 0.0], [1, 200, 100, 0.0]], r"duplicate person ids \[1\]"),
+    ([[1.5, 100, 100, 0.0], [2, 200, 100, 0.0]], r"person ids must be integers \(whole numbers\), got \[1.5\]"),
     ([[1, 100, 100]], "N x 4"),
 ])
 def test_bad_gcff_frames_name_file_and_frame(tmp_path, bad, match):
@@ -167,18 +186,18 @@ def _ds(tmp_path, feats, groups):
 
 
 def test_dsutils_small_and_padding(tmp_path):
-    d = _ds(tmp_path, "1.0 ID_001 1 2 0.5 ID_0010 2 2 3.5 fake fake fake fake\n2.0 ID_001 1 2 7.0\n",
+    d = _ds(tmp_path, "1.0 ID_001 1 2 0.5 ID_0010 2 2 3.5 fake fake fake fake\n2.0 ID_001 1 2 7.25\n",
             "1.0 < ID_001 ID_0010 >\n2.0 < ID_001 >\n")
     ds = load_dataset(d)
     assert ds[0].ids.tolist() == [1, 10]
     assert ds[0].groups == ((1, 10),) and ds[1].groups == ((1,),)
-    assert ds[1].yaw[0] == pytest.approx(7.0 - 2 * np.pi)
+    assert ds[1].yaw[0] == pytest.approx(7.25 - 2 * np.pi)  # 7.25, not 7: a whole 7 would look like degrees
 
 
 @pytest.mark.parametrize("feats,groups,match", [
     ("1.0 ID_001 1 x 0.5\n", "1.0 < ID_001 >\n", r"features.txt: line 1: y 'x' is not a number"),
     ("1.0 ID_001 1 2 0.5\n2.0 ID_001 nan 2 0.5\n", "1.0 < ID_001 >\n", r"features.txt: line 2: non-finite"),
-    ("1.0 ID_001 1 2 0.5 ID_001 2 2 0\n", "1.0 < ID_001 >\n", r"line 1: duplicate person id"),
+    ("1.0 ID_001 1 2 0.5 ID_001 2 2 0\n", "1.0 < ID_001 >\n", r"features.txt: line 1: duplicate person ids \[1\]"),
     ("1.0 P1 1 2 0.5\n", "1.0 < ID_001 >\n", r"features.txt: line 1"),
     ("1.0 ID_001 1 2\n", "1.0 < ID_001 >\n", r"features.txt: line 1"),
     ("1.0 ID_001 1 2 0.5\n", "1.0 < ID_001 \n", r"group_names.txt: line 1: group not closed"),
@@ -220,3 +239,56 @@ def test_positions_are_checked_not_reshaped():
         Frame(timestamp=0, ids=[1, 2, 3], xy=xy.T, yaw=[0, 0, 0])
     with pytest.raises(ValueError, match="frame 7: 2 ids for 3 people"):
         Frame(timestamp=7, ids=[1, 2], xy=xy, yaw=[0, 0, 0])
+
+
+# ------------------------------------------------------------------------ synthetic data
+# tests/synthetic.py writes the same frames in both formats; these run with or without
+# the real datasets.
+
+
+@pytest.mark.parametrize("fmt", ["gcff", "dsutils"])
+def test_synthetic_dataset_loads_back_exactly(synthetic, fmt):
+    folder = getattr(synthetic, fmt)
+    ds = load_dataset(folder)
+    truth = synthetic.annotated
+    assert len(ds) == len(truth) == 5
+    assert [f.timestamp for f in ds] == [f.timestamp for f in truth] == [101, 102, 103, 104, 105]
+    for f, t in zip(ds, truth):
+        assert f.ids.dtype == np.int64 and f.ids.tolist() == t.ids.tolist()
+        # metres: the GCFF copy is in centimetres and is divided by 100, the text copy is metres
+        assert f.xy.tolist() == t.xy.tolist()
+        assert np.all(f.yaw > -np.pi) and np.all(f.yaw <= np.pi)
+        assert np.allclose(f.yaw, t.yaw, rtol=0, atol=1e-12)        # the raw angles were a turn off
+        assert not np.allclose(t.yaw_raw, t.yaw)                     # (some of them really were)
+        assert f.groups == t.groups
+    assert ds[3].conversational_groups == [] and ds[4].n_people == 6
+    everything = load_dataset(folder, annotated_only=False)
+    assert [f.timestamp for f in everything] == [f.timestamp for f in synthetic.frames]
+    assert [f.annotated for f in everything] == [True] * 5 + [False]
+    assert everything[-1].groups is None and everything[-1].xy.tolist() == synthetic.frames[-1].xy.tolist()
+    assert ds.notes == []
+
+
+def test_synthetic_dataset_metadata(synthetic):
+    g = load_dataset(synthetic.gcff)
+    assert g.units == "cm" and g.extent == synthetic.extent and g.extent_source == "FoV"
+    assert g.stride == pytest.approx(synthetic.stride) and g.mdl == pytest.approx(synthetic.mdl)
+    t = load_dataset(synthetic.dsutils)
+    assert t.units == "m" and t.extent_source == "data" and t.stride is None
+    assert t.extent[0] <= min(f.xy[:, 0].min() for f in t) and t.extent[3] >= max(f.xy[:, 1].max() for f in t)
+    body = load_dataset(synthetic.dsutils, angle="body")
+    for f, t in zip(body, synthetic.annotated):
+        assert np.allclose(f.yaw, wrap_angle(t.body_raw), rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="angle must be 'head' or 'body'"):
+        load_dataset(synthetic.dsutils, angle="torso")
+
+
+def test_synthetic_dataset_is_seeded(tmp_path, synthetic):
+    from synthetic import write_synthetic
+
+    again = write_synthetic(tmp_path / "again", seed=0)
+    other = write_synthetic(tmp_path / "other", seed=1)
+    for name in ("features.txt", "group_names.txt"):
+        assert (again.dsutils / name).read_bytes() == (synthetic.dsutils / name).read_bytes()
+    assert (other.dsutils / "features.txt").read_bytes() != (synthetic.dsutils / "features.txt").read_bytes()
+    assert [f.groups for f in other.frames] == [f.groups for f in synthetic.frames]
