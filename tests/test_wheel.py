@@ -24,7 +24,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PRETRAINED = ROOT / "ospace_lib" / "pretrained"
+SUBPACKAGES = ["baselines", "beyond", "experiments", "room"]
 
 # What the setuptools build reads: pyproject.toml, the readme it names, the package.
 # Any of the optional files a later build might use are taken along when they exist.
@@ -87,7 +87,7 @@ def _build_wheel(tmp: Path) -> Path:
     _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "--no-index",
           "--wheel-dir", dist, src], cwd=tmp, timeout=300)
     (wheel,) = dist.glob("ospace_lib-*.whl")
-    return wheel
+    return wheel, src
 
 
 def _site_packages(python) -> Path:
@@ -97,7 +97,7 @@ def _site_packages(python) -> Path:
 
 
 def test_wheel_installs_and_predicts_outside_the_checkout(tmp_path):
-    wheel = _build_wheel(tmp_path)
+    wheel, src = _build_wheel(tmp_path)
 
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", venv], cwd=tmp_path, timeout=120)
@@ -109,6 +109,12 @@ def test_wheel_installs_and_predicts_outside_the_checkout(tmp_path):
     site = _site_packages(python)
     assert (site / "ospace_lib" / "__init__.py").is_file(), "the wheel did not install ospace_lib"
     assert not any(site.glob("__editable__*")), "the new venv holds an editable install"
+    # Every module of the source went in, the subpackages among them.
+    def modules(package):
+        return sorted(str(p.relative_to(package)) for p in package.rglob("*.py") if "__pycache__" not in p.parts)
+    assert modules(site / "ospace_lib") == modules(src / "ospace_lib")
+    for sub in SUBPACKAGES:
+        assert (site / "ospace_lib" / sub / "__init__.py").is_file(), f"ospace_lib.{sub} is not in the wheel"
 
     # Only now make torch & co. visible: the running venv's site-packages as plain paths.
     heavy = list(dict.fromkeys(sysconfig.get_paths()[k] for k in ("purelib", "platlib")))
@@ -128,8 +134,9 @@ def test_wheel_installs_and_predicts_outside_the_checkout(tmp_path):
             assert not path.resolve().is_relative_to(ROOT), f"{name} imported from the checkout: {path}"
     assert str(ROOT) not in report["sys_path"] and "" not in report["sys_path"], report["sys_path"]
 
-    # The package data: every file of the checkout's pretrained/ but Python files.
-    expected = sorted(p.name for p in PRETRAINED.iterdir()
+    # The package data: every file of pretrained/ but Python files (of the copy built,
+    # which is the checkout's as it was when the test began).
+    expected = sorted(p.name for p in (src / "ospace_lib" / "pretrained").iterdir()
                       if p.is_file() and not p.name.startswith(".") and p.suffix not in (".py", ".pyc"))
     assert expected, "no pretrained files in the checkout"
     assert report["data_files"] == expected
