@@ -2,16 +2,16 @@ import hashlib
 
 import pytest
 
-from ospace_lib.datasets import DatasetError, find_dataset, load_dataset
+from ospace_lib.datasets import find_dataset, load_dataset
 from ospace_lib.fetch import SOURCES, FetchError, fetch
+
+from conftest import require_dataset
 
 
 @pytest.fixture
 def shared_root():
-    try:
-        return find_dataset("CocktailParty").parent.parent
-    except DatasetError:
-        pytest.skip("shared datasets not available")
+    """The data root holding the shared copies (skipped when absent, a failure under CI)."""
+    return require_dataset("CocktailParty").parent.parent
 
 
 def _local(root):

@@ -19,11 +19,13 @@ def test_ospace_centre_is_the_mean_of_transactional_points():
     yaw = np.array([0.3, 2.8, -1.4])
     f = Frame(timestamp=0, ids=[5, 6, 7], xy=xy, yaw=yaw, groups=((5, 6, 7),))
     _, c = ospace_centres(f, D=0.5)
-    assert np.allclose(c[0], transactional_points(xy, yaw, 0.5).mean(0))
-    # the mean minimises the summed squared distance
-    pts = transactional_points(xy, yaw, 0.5)
-    cost = lambda q: ((pts - q) ** 2).sum()
-    assert all(cost(c[0]) <= cost(c[0] + d) for d in np.random.default_rng(0).normal(0, 0.1, (20, 2)))
+    # each member's point 0.5 m in front of them, written out (not through transactional_points)
+    by_hand = np.mean([[x + 0.5 * np.cos(a), y + 0.5 * np.sin(a)] for (x, y), a in zip(xy, yaw)], axis=0)
+    assert np.allclose(c[0], by_hand)
+    assert np.allclose(transactional_points(xy, yaw, 0.5).mean(0), by_hand)
+    # an annotated member with no features in the frame (id 9) is left out of the mean
+    groups, c9 = ospace_centres(f.replace(groups=((5, 6, 7, 9),)), D=0.5)
+    assert groups == [(5, 6, 7, 9)] and np.allclose(c9[0], by_hand)
 
 
 def test_grid_of_cocktail_party(cocktail):

@@ -5,7 +5,6 @@ from pathlib import Path
 
 import pytest
 
-from ospace_lib.datasets import load_dataset
 from ospace_lib.predictions import score_prediction_file
 from ospace_lib.experiments.reproduce import render_markdown
 
@@ -14,17 +13,17 @@ RESULTS = ROOT / "reports" / "results.json"
 
 
 @pytest.fixture(scope="module")
-def results(cocktail):
-    if not RESULTS.is_file():
-        pytest.skip("no committed reports/results.json")
+def results():
+    # committed with the code: a missing file is a failure, not a reason to skip
+    assert RESULTS.is_file(), f"{RESULTS} is missing: it is committed; `make reproduce` rebuilds it"
     return json.loads(RESULTS.read_text())
 
 
-def test_every_entry_rescores_exactly(results):
+def test_every_entry_rescores_exactly(results, load_named):
+    # the one test here that needs the datasets (skipped without them, a failure under CI)
     assert results["experiments"]
-    cache = {}
     for e in results["experiments"]:
-        ds = cache.setdefault(e["dataset"], load_dataset(e["dataset"]))
+        ds = load_named(e["dataset"])
         res = score_prediction_file(ds, ROOT / e["pred_file"], slice(*e["frames"]))
         for T in ("T=2/3", "T=1"):
             for k in ("precision", "recall", "f1"):

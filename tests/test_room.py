@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
-from ospace_lib.datasets import DatasetError, load_dataset, seq_split
+from ospace_lib.datasets import seq_split
 from ospace_lib.room import (
     KINDS, PALETTE, Camera, Room, RoomItem, calibrate_camera, cocktail_party_room, map_pixel_to_floor,
     map_shape, occupancy_counts, occupancy_items, polygon_mask, render_camera_view, render_checkerboard_views,
@@ -24,14 +24,6 @@ def ceiling_camera(dist=None):
 def room_grid(n=(26, 31)):
     xs, ys = np.linspace(0, 5, n[0]), np.linspace(0, 6, n[1])
     return np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
-
-
-@pytest.fixture(scope="module")
-def cocktail():
-    try:
-        return load_dataset("CocktailParty")
-    except DatasetError as e:
-        pytest.skip(f"Cocktail Party not available ({e}); set OSPACE_DATA")
 
 
 # --- camera geometry ------------------------------------------------------------------
@@ -237,10 +229,11 @@ def test_cocktail_party_room_from_training_frames(cocktail):
     box = (i * 0.5, j * 0.5, (i + 1) * 0.5, (j + 1) * 0.5)
     boxes = {tuple(np.r_[it.polygon.min(axis=0), it.polygon.max(axis=0)]) for it in unvisited}
     assert box in boxes
-    # moving a test-frame person changes nothing; adding the test frames would change the map
-    moved = [f.replace(xy=f.xy + 0.3) for f in cocktail.frames[split["test"]]]
-    again = cocktail_party_room(cocktail.frames[split["train"]], cocktail.extent)
+    # the map depends on which positions were seen, not on the order of the frames; adding
+    # the test frames (moved a little) would change it
+    again = cocktail_party_room(list(train)[::-1], cocktail.extent)
     assert np.array_equal(render_map(again), render_map(room))
+    moved = [f.replace(xy=f.xy + 0.3) for f in cocktail.frames[split["test"]]]
     everything = cocktail_party_room(list(train) + moved, cocktail.extent)
     assert len(everything.items_of("unvisited")) < len(unvisited)
     with pytest.raises(ValueError, match="not a whole Dataset"):
