@@ -40,13 +40,8 @@ import ospace_lib
 
 xy = [[0.0, 0.0], [1.2, 0.0], [10.0, 0.0], [11.2, 0.0]]
 yaw = [0.0, math.pi, 0.0, math.pi]
-if callable(getattr(ospace_lib, "pretrained", None)):
-    api = "ospace_lib.pretrained"
-    groups = ospace_lib.pretrained().predict(xy, yaw).groups
-else:
-    # SHIM, remove once ospace_lib.pretrained() has landed: the detector API before it.
-    api = "GroupDetector.pretrained"
-    groups = ospace_lib.GroupDetector.pretrained().predict(xy, yaw)["groups"]
+api = "ospace_lib.pretrained"
+groups = ospace_lib.pretrained().predict(xy, yaw).groups
 
 data = importlib.resources.files("ospace_lib").joinpath("pretrained")
 print(json.dumps({
