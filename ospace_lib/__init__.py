@@ -20,11 +20,12 @@ from .beyond.affinity import AffinityDetector
 from .baselines.gcff import GCFF
 from .metrics import f1_at, score_both, score_frames
 from .registry import WEIGHTS, load, pretrained
+from .validation import UnitsWarning
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Dataset", "DatasetError", "Frame", "find_dataset", "load_dataset", "seq_split", "sequential_folds",
     "f1_at", "score_both", "score_frames", "Detection", "Detector", "GroupDetector", "AffinityDetector", "GCFF",
-    "WEIGHTS", "load", "pretrained",
+    "WEIGHTS", "load", "pretrained", "UnitsWarning",
 ]

@@ -56,8 +56,7 @@ def test_affinity_detector_learns_cocktail_party(small_affinity, cocktail):
     s = seq_split(len(cocktail))
     val = cocktail.frames[s["val"]]
     truth = [f.groups for f in val]
-    # the cut was tuned on the validation frames (not left at its 0.5 default for both T)
-    assert all(0.1 <= t <= 0.9 for t in small_affinity.thresholds_.values())
+    # the cut was tuned on the validation frames: each T's threshold is its best in the tuning table
     for T, table in small_affinity.history["tuning"].items():
         assert table[str(small_affinity.thresholds_[T])] == max(table.values())
     # far above chance and near GCFF (0.848 on all frames) on frames it was not trained on

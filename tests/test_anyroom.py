@@ -69,8 +69,8 @@ def test_scene_centred_detector_ignores_where_the_room_is(small_anyroom, cocktai
 
 def test_any_room_handles_a_crowd_and_refuses_too_many(small_anyroom, load_named):
     salsa = load_named("SALSA")
-    groups = small_anyroom.predict_frames(salsa.frames[:5])
-    assert len(groups) == 5
+    frames = salsa.frames[:5]              # 18 people a frame: more than any training frame
+    assert small_anyroom.predict_frames(frames) == [small_anyroom.predict(f.xy, f.yaw).id_groups(f.ids) for f in frames]
     crowd = Frame(timestamp=0, ids=np.arange(30), xy=np.random.default_rng(0).random((30, 2)) * 5, yaw=np.zeros(30))
     with pytest.raises(ValueError, match="30 people, more than the 25 slots"):
         small_anyroom.predict(crowd.xy, crowd.yaw)

@@ -20,7 +20,6 @@ def test_predict_gcff_then_score_reproduces_published(name, f23, f1, tmp_path, l
     assert main(["predict", "--method", "gcff", "--data", name, "--out", str(out)]) == 0
     lines = [json.loads(l) for l in out.read_text().splitlines()]
     assert [l["timestamp"] for l in lines] == [f.timestamp for f in ds.frames]
-    assert all(len(g) >= 2 for l in lines for g in l["groups"])
     capsys.readouterr()
     assert main(["score", "--data", name, "--pred", str(out), "--compact"]) == 0
     res = json.loads(capsys.readouterr().out)

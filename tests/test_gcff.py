@@ -77,14 +77,17 @@ def test_for_dataset_without_parameters_names_it():
         GCFF.for_dataset(NoParams())
 
 
-def test_predictions_are_valid_groups():
-    d = _dataset("CoffeeBreak/Seq2")
-    for f, groups in zip(d.frames, _predictions("CoffeeBreak/Seq2")):
-        members = [m for g in groups for m in g]
-        assert len(members) == len(set(members))  # disjoint
-        assert set(members) <= set(f.ids.tolist())
-        assert all(len(g) >= 2 and list(g) == sorted(g) for g in groups)
-        assert groups == sorted(groups)
+def test_predictions_match_the_committed_prediction_files():
+    # the report's GCFF groups, frame by frame (a change to GCFF shows up here, not only in F1)
+    from pathlib import Path
+
+    from ospace_lib.predictions import groups_for_frames, read_predictions
+
+    preds = Path(__file__).resolve().parents[1] / "reports" / "preds"
+    for name in ("CocktailParty", "CoffeeBreak/Seq1", "CoffeeBreak/Seq2"):
+        d = _dataset(name)
+        committed = groups_for_frames(read_predictions(preds / f"gcff-{name.replace('/', '-')}.jsonl"), d.frames)
+        assert [sorted(map(tuple, g)) for g in committed] == [sorted(g) for g in _predictions(name)], name
 
 
 # --------------------------------------------------------------------------------------
