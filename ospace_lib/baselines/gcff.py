@@ -44,6 +44,30 @@ the published scores; see ``tests/test_gcff.py``):
   *not* reproduce the published scores (Cocktail Party F1 0.855 / 0.646 instead of
   0.848 / 0.640; Coffee Break Seq1 0.768 / 0.471 instead of 0.770 / 0.451).
 
+Neighbourhoods (``split=True``, the default with the expansion solver): a crowd is
+solved neighbourhood by neighbourhood, with the same partition as the whole frame. The
+bound: in any solve, person k can take label ``mu`` (or, as a member of a label that
+moves wholly, join it) only if ``||c_k - mu||² < mdl + H_k``, ``c_k`` its proposal and
+``H_k`` the cost it holds (a move must lower the energy, and the label cost ``mdl`` is
+the most a whole label moving can save); and only people with ``||c_k - mu||² < mdl``
+enter the visibility test of ``mu``. So if, in every solve, every label centre of a
+group of people lies at least ``sqrt(mdl + H_k)`` from the proposal of every person k
+outside it, each expansion move of the whole frame adds exactly 0 for the people
+outside, visits the others' labels in the same order, and the solves of the groups
+are those of the whole frame (a part that settles early stays settled: the same
+centres give the same solve again). The first guess of the groups is the connected
+components of "proposals closer than ``REACH_FACTOR * sqrt(mdl)``" (1.5: the
+members of a label lie within about ``sqrt(mdl)`` of its centre, and ``sqrt(mdl + H)``
+is about ``sqrt(mdl)`` again); the condition is then checked on the centres and held
+costs the solves actually had (:func:`_certify`) and, where it fails, the two groups
+are merged and solved again, at worst as the whole frame. Costs are computed only
+between a label and the people of its group, with the same floating-point operations
+in the same order as on the whole frame (the visibility sum included: numpy's pairwise
+summation is reproduced, :func:`_pairwise_rows`), so not one bit of any cost changes.
+The only assumption is the cap of :data:`_MAX_CYCLES` expansion cycles per solve,
+counted per group instead of for the frame (convergence takes a handful). ``split=False``
+runs the whole-frame code, the reference the tests hold the split to.
+
 Measured with :func:`ospace_lib.metrics.score_both` over all annotated frames
 (published values in brackets): Cocktail Party F1 0.848 [0.848] / 0.640 [0.640], Coffee
 Break Seq1 0.772 [0.770] / 0.452 [0.451], Seq2 0.944 [0.944] / 0.731 [0.731].
@@ -51,6 +75,7 @@ Break Seq1 0.772 [0.770] / 0.452 [0.451], Seq2 0.944 [0.944] / 0.731 [0.731].
 
 from __future__ import annotations
 
+import bisect
 import numbers
 import warnings
 
@@ -77,6 +102,15 @@ MAX_EXACT_LABELS = 24
 SOLVERS = ("expansion", "exact")
 #: Safety cap on expansion cycles per solve (convergence takes a handful).
 _MAX_CYCLES = 1000
+#: First guess of the neighbourhoods: people whose o-space proposals are closer than
+#: ``REACH_FACTOR * sqrt(mdl)`` share one (see "Neighbourhoods" in the module docstring).
+REACH_FACTOR = 1.5
+#: Up to this many people a frame that is one neighbourhood runs :meth:`GCFF._segment`'s
+#: whole-frame code (fewer numpy calls); larger ones run the lockstep code, which only
+#: tests visibility among the people near each label (the same numbers).
+_SMALL_FRAME = 16
+#: Problems larger than this find the people near a label by bisection (see :func:`_expand`).
+_SCAN_ALL = 24
 
 
 # --------------------------------------------------------------------------------------
@@ -115,6 +149,10 @@ class GCFF(Detector):
         any number of people, reproduces the published numbers. ``"exact"``: global
         minimum of each solve by enumeration (at most :data:`MAX_EXACT_LABELS` labels,
         that is people); for comparison only.
+    split : bool, default True
+        Solve neighbourhood by neighbourhood (expansion only): the same partitions,
+        with a cost that grows with the number of people instead of its cube (see
+        "Neighbourhoods" in the module docstring). ``False``: the whole frame at once.
 
     Notes
     -----
@@ -131,7 +169,8 @@ class GCFF(Detector):
     [[0, 1], [2, 3]]
     """
 
-    def __init__(self, stride: float, mdl: float, max_iter: int = 10, *, solver: str = "expansion"):
+    def __init__(self, stride: float, mdl: float, max_iter: int = 10, *, solver: str = "expansion",
+                 split: bool = True):
         self.stride = _positive_finite("stride", stride, allow_zero=True)
         self.mdl = _positive_finite("mdl", mdl)
         if isinstance(max_iter, bool) or not isinstance(max_iter, numbers.Integral) or max_iter < 1:
@@ -140,6 +179,7 @@ class GCFF(Detector):
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
         self.solver = solver
+        self.split = bool(split)
 
     @classmethod
     def for_dataset(cls, dataset, **kwargs) -> "GCFF":
@@ -263,6 +303,8 @@ class GCFF(Detector):
             raise ValueError(
                 f"solver='exact' handles at most {MAX_EXACT_LABELS} people, got {P}; use solver='expansion'"
             )
+        if self.split and self.solver == "expansion":
+            return _split_segments(xy, yaw, [(self.stride, self.mdl)], self.max_iter)[0]
         pos = xy * _CM
         stride = self.stride * _CM
         h = self.mdl * _CM**2
@@ -318,20 +360,48 @@ def _solve_expansion(cost, h, init):
     Labels are visited in index order, cycle after cycle, until a cycle accepts no move.
     Each move is solved exactly, label by label (see the module docstring).
     """
-    P, L = cost.shape
-    CT = cost.T.tolist()  # CT[l][i]: person i's cost under label l
+    return np.asarray(_expand(cost.T.tolist(), h, init)[0], dtype=np.int64)
+
+
+def _expand(CT, h, init, by_cost=None):
+    """:func:`_solve_expansion` on ``CT[l][i]`` (person i's cost under label l, lists).
+
+    Returns the labels and, for each person, the largest cost it held during the solve
+    (its starting cost, or the cost of a label it moved to): what the neighbourhood
+    certificate of :func:`_split_segments` needs.
+
+    ``by_cost`` (large problems): for each label, its people in order of their cost
+    under it and those costs, so that the people who may take part in a move (see
+    below) are found by bisection instead of a scan of everyone.
+    """
+    L = len(CT)
     lab = [int(x) for x in init]
+    n = len(lab)
+    cur = [CT[l][i] for i, l in enumerate(lab)]  # each person's cost under its label
+    held = list(cur)
     members = [[] for _ in range(L)]
     for i, l in enumerate(lab):
         members[l].append(i)
     tol = 1e-9 * h
+    people = range(n)
+    top = max(cur) if cur else 0.0  # never below anyone's current cost
     for _ in range(_MAX_CYCLES):
         moved = False
         for a in range(L):
             Ca = CT[a]
             total = 0.0 if members[a] else h
             switch = []
-            for l in range(L):
+            # Only a label with a member for whom alpha costs less than h more can take
+            # part: if every member's delta is >= h, the whole label moving costs >= 0
+            # and no member gains alone, so it adds exactly 0 to the move. Skipping those
+            # labels changes no number (the others are visited in the same order).
+            if by_cost is None:
+                near = {lab[i] for i in people if Ca[i] - cur[i] < h}
+            else:  # only people with Ca[i] < h + cur[i] <= h + top can: a prefix of the order
+                who, costs = by_cost[a]
+                stop = bisect.bisect_left(costs, (h + top) * (1 + 1e-9))
+                near = {lab[i] for i in who[:stop] if Ca[i] - cur[i] < h}
+            for l in sorted(near):
                 mem = members[l]
                 if l == a or not mem:
                     continue
@@ -354,12 +424,17 @@ def _solve_expansion(cost, h, init):
                 for i in switch:
                     members[lab[i]].remove(i)
                     lab[i] = a
+                    cur[i] = Ca[i]
+                    if Ca[i] > held[i]:
+                        held[i] = Ca[i]
+                    if Ca[i] > top:
+                        top = Ca[i]
                 members[a].extend(switch)
                 members[a].sort()
                 moved = True
         if not moved:
             break
-    return np.asarray(lab, dtype=np.int64)
+    return lab, held
 
 
 def _solve_exact(cost, h):
@@ -390,6 +465,279 @@ def _solve_exact(cost, h):
     s = best[0] | (best[1] << lo)
     open_ = np.array([l for l in range(L) if s >> l & 1])
     return open_[np.argmin(cost[:, open_], axis=1)]
+
+
+# --------------------------------------------------------------------------------------
+# the neighbourhood split (exact; see the module docstring)
+
+
+def _pairwise_rows(rows, pos, vals, n_rows, n):
+    """Sums of rows of length ``n`` known only by their non-zero terms, added exactly as
+    numpy's pairwise summation adds a whole row (``a.sum(axis=-1)`` of a C-contiguous
+    array): term ``vals[t]`` sits in row ``rows[t]`` at position ``pos[t]``, sorted by
+    (row, position). So a row's sum does not depend on which zeros it was given."""
+    if len(rows) == 0:
+        return np.zeros(n_rows)
+    if n < 8:  # numpy: one accumulator, in order
+        return np.bincount(rows, weights=vals, minlength=n_rows).astype(float, copy=False)
+    if n <= 128:  # numpy: 8 accumulators over the multiple of 8, then the rest in order
+        cut = n - n % 8
+        main = pos < cut
+        acc = np.bincount(rows[main] * 8 + pos[main] % 8, weights=vals[main],
+                          minlength=n_rows * 8).astype(float, copy=False).reshape(n_rows, 8)
+        res = ((acc[:, 0] + acc[:, 1]) + (acc[:, 2] + acc[:, 3])) + ((acc[:, 4] + acc[:, 5]) + (acc[:, 6] + acc[:, 7]))
+        if cut < n:
+            tail = ~main
+            tr, tp, tv = rows[tail], pos[tail], vals[tail]
+            for o in range(cut, n):
+                m = tp == o
+                if m.any():
+                    res[tr[m]] += tv[m]
+        return res
+    n2 = n // 2
+    n2 -= n2 % 8  # numpy: halves, the first a multiple of 8
+    left = pos < n2
+    right = ~left
+    return (_pairwise_rows(rows[left], pos[left], vals[left], n_rows, n2)
+            + _pairwise_rows(rows[right], pos[right] - n2, vals[right], n_rows, n - n2))
+
+
+def _flat_costs(PX, PY, QX, QY, CX, CY, e_row, e_person, e_set, h_e, n_frame):
+    """:func:`_costs` of many independent problems at once, for the (label, person)
+    entries listed (label row ``e_row``, person ``e_person`` of setting ``e_set``).
+
+    Each entry's number is computed by the same floating-point operations, in the same
+    order, as :func:`_costs` computes it on the whole frame of ``n_frame`` people, the
+    sum over occluders included (:func:`_pairwise_rows`): splitting the frame changes
+    no bit of any cost."""
+    cx, cy = CX[e_row], CY[e_row]
+    dx = PX[e_set, e_person] - cx
+    dy = PY[e_set, e_person] - cy
+    cost = dx * dx + dy * dy
+    qx = QX[e_person] - cx
+    qy = QY[e_person] - cy
+    n = np.sqrt(qx * qx + qy * qy)
+    ins = np.flatnonzero(cost < h_e)  # who takes part in the visibility test, by label row
+    if len(ins) < 2:
+        return cost
+    g = e_row[ins]
+    cnt = np.bincount(g)
+    start = np.cumsum(cnt) - cnt
+    ck = cnt[g]
+    k_ent = np.repeat(ins, ck)
+    base = np.repeat(start[g], ck)
+    ramp = np.arange(len(k_ent)) - np.repeat(np.cumsum(ck) - ck, ck)
+    j_ent = ins[base + ramp]
+    keep = n[k_ent] > n[j_ent]  # k farther than j
+    if not keep.any():
+        return cost
+    k_ent, j_ent = k_ent[keep], j_ent[keep]
+    safe = np.where(n > 0, n, 1.0)
+    ux, uy = qx / safe, qy / safe
+    cos = ux[k_ent] * ux[j_ent] + uy[k_ent] * uy[j_ent]
+    hid = cos > _VIS_COS
+    if not hid.any():
+        return cost
+    k_ent, j_ent, cos = k_ent[hid], j_ent[hid], cos[hid]
+    expo = np.minimum(cos * (n[k_ent] / safe[j_ent]), _VIS_MAX_EXPONENT)
+    pen = _pairwise_rows(k_ent, e_person[j_ent], _VIS_BASE ** expo, len(cost), n_frame)
+    return cost + pen
+
+
+def _run_problems(problems, PX, PY, QX, QY, max_iter, n_frame):
+    """GCFF's solves (:meth:`GCFF._segment`'s loop) for independent problems, in lockstep.
+
+    ``problems``: ``(setting, members, h)``, members ascending. Returns, for each, the
+    final labels of its members, the label centres used by each solve (stacked) and
+    each member's largest held cost over the solves."""
+    nq = len(problems)
+    members = [np.asarray(m, dtype=np.int64) for _, m, _ in problems]
+    sets = np.array([s for s, _, _ in problems], dtype=np.int64)
+    hs = np.array([h for _, _, h in problems], dtype=float)
+    seg = [list(range(len(m))) for m in members]
+    centres = [np.column_stack([PX[s, m], PY[s, m]]) for s, m in zip(sets, members)]
+    history = [[] for _ in range(nq)]
+    held_max = [np.zeros(len(m)) for m in members]
+    active = list(range(nq))
+    for _ in range(max_iter):
+        if not active:
+            break
+        Ls = np.array([len(centres[q]) for q in active])
+        ns = np.array([len(members[q]) for q in active])
+        row_off = np.cumsum(Ls) - Ls
+        C = np.vstack([centres[q] for q in active])
+        sizes = Ls * ns
+        e_off = np.cumsum(sizes) - sizes
+        e_q = np.repeat(np.arange(len(active)), sizes)
+        t = np.arange(len(e_q)) - e_off[e_q]
+        nq_e = ns[e_q]
+        m_off = np.cumsum(ns) - ns
+        mem_cat = np.concatenate([members[q] for q in active])
+        e_row = row_off[e_q] + t // nq_e
+        e_person = mem_cat[m_off[e_q] + t % nq_e]
+        act = np.asarray(active)
+        cost = _flat_costs(PX, PY, QX, QY, C[:, 0], C[:, 1], e_row, e_person, sets[act][e_q], hs[act][e_q],
+                           n_frame)
+        flat = cost.tolist()
+        still = []
+        new_lab = []
+        for k, q in enumerate(active):
+            L, n, o = int(Ls[k]), int(ns[k]), int(e_off[k])
+            CT = [flat[o + l * n: o + (l + 1) * n] for l in range(L)]
+            history[q].append(centres[q])
+            by_cost = None
+            if n > _SCAN_ALL:
+                block = cost[o: o + L * n].reshape(L, n)
+                order = np.argsort(block, axis=1, kind="stable")
+                by_cost = list(zip(order.tolist(), np.take_along_axis(block, order, axis=1).tolist()))
+            lab, held = _expand(CT, float(hs[q]), seg[q], by_cost)
+            np.maximum(held_max[q], held, out=held_max[q])
+            remap = {u: r for r, u in enumerate(sorted(set(lab)))}
+            new = [remap[u] for u in lab]
+            changed = new != seg[q]
+            seg[q] = new
+            new_lab.append((q, new, len(remap)))
+            if changed:
+                still.append(q)
+        # centres of the new labels: the mean of their members' proposals (as _segment)
+        ks = np.array([k for _, _, k in new_lab])
+        lab_off = np.cumsum(ks) - ks
+        idx = np.concatenate([np.asarray(new, dtype=np.int64) + lab_off[r] for r, (_, new, _) in enumerate(new_lab)])
+        w_set = np.concatenate([np.full(len(members[q]), sets[q]) for q, _, _ in new_lab])
+        tot = int(ks.sum())
+        wx = PX[w_set, mem_cat]
+        wy = PY[w_set, mem_cat]
+        cnt = np.bincount(idx, minlength=tot).astype(float)
+        cen = np.stack([np.bincount(idx, weights=wx, minlength=tot),
+                        np.bincount(idx, weights=wy, minlength=tot)], axis=1) / cnt[:, None]
+        for r, (q, _, k) in enumerate(new_lab):
+            centres[q] = cen[lab_off[r]: lab_off[r] + k]
+        active = still
+    return seg, [np.vstack(h) for h in history], held_max
+
+
+def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
+    """GCFF's labels of one frame for each ``(stride, mdl)`` of ``settings``, neighbourhood
+    by neighbourhood; the same partitions as :meth:`GCFF._segment` on the whole frame.
+
+    For each setting the frame is split into the connected components of "o-space
+    proposals closer than ``reach_factor * sqrt(mdl)``"; the components are solved
+    independently (in lockstep, one numpy pass for all), and a certificate then checks
+    what makes the whole-frame computation identical: that no label centre of any
+    solve of a component lies within ``sqrt(mdl + H_k)`` of the proposal of a person k
+    of another component, ``H_k`` the largest cost k held in its own solves. Where the
+    check fails the components are merged and solved again (at worst: the whole frame).
+    """
+    from ..neighbourhoods import close_pairs, components
+
+    reach_factor = REACH_FACTOR if reach_factor is None else reach_factor
+    P = len(xy)
+    pos = xy * _CM
+    S = len(settings)
+    head = np.column_stack([np.cos(yaw), np.sin(yaw)])
+    PX = np.empty((S, P))
+    PY = np.empty((S, P))
+    hs = []
+    comps = []
+    for s, (stride, mdl) in enumerate(settings):
+        prop = pos + (stride * _CM) * head
+        PX[s], PY[s] = prop[:, 0], prop[:, 1]
+        h = mdl * _CM**2
+        hs.append(h)
+        i, j, _ = close_pairs(prop, reach_factor * np.sqrt(h))
+        comps.append(components(P, i, j))
+    QX, QY = pos[:, 0].copy(), pos[:, 1].copy()
+    # one neighbourhood in a small frame: the whole-frame code, fewer numpy calls
+    whole = [s for s in range(S) if comps[s].max() == 0 and P <= _SMALL_FRAME]
+    solved = [{} for _ in range(S)]  # tuple(members) -> (labels, history, held)
+    while True:
+        todo = []
+        for s in range(S):
+            if s in whole:
+                continue
+            for c in range(int(comps[s].max()) + 1):
+                m = np.flatnonzero(comps[s] == c)
+                if len(m) >= 2 and tuple(m) not in solved[s]:
+                    todo.append((s, m, hs[s]))
+        if todo:
+            seg, hist, held = _run_problems(todo, PX, PY, QX, QY, max_iter, P)
+            for (s, m, _), a, b, c in zip(todo, seg, hist, held):
+                solved[s][tuple(m)] = (a, b, c)
+        merged = False
+        for s in range(S):
+            if s in whole or comps[s].max() == 0:
+                continue  # nothing split, nothing to certify
+            new = _certify(s, comps[s], solved[s], PX, PY, hs[s])
+            if new is not None:
+                comps[s] = new
+                merged = True
+        if not merged:
+            break
+    out = []
+    for s in range(S):
+        if s in whole:
+            stride, mdl = settings[s]
+            out.append(GCFF(stride, mdl, max_iter, split=False)._segment(xy, yaw))
+            continue
+        lab = np.empty(P, dtype=np.int64)
+        nxt = 0
+        for c in range(int(comps[s].max()) + 1):
+            m = np.flatnonzero(comps[s] == c)
+            if len(m) == 1:
+                lab[m] = nxt
+                nxt += 1
+            else:
+                a = solved[s][tuple(m)][0]
+                lab[m] = np.asarray(a) + nxt
+                nxt += max(a) + 1
+        out.append(lab)
+    return out
+
+
+def _certify(s, comp, solved, PX, PY, h):
+    """None when the split of setting ``s`` is certified exact (see :func:`_split_segments`),
+    else the components with every offending pair merged."""
+    from scipy.spatial import cKDTree
+
+    P = len(comp)
+    held = np.zeros(P)
+    cx, cy, cc = [PX[s]], [PY[s]], [comp]  # everyone's own label centre (the first solve; singletons always)
+    for m, (_, hist, hmax) in solved.items():
+        m = np.asarray(m)
+        if np.any(comp[m] != comp[m[0]]) or np.count_nonzero(comp == comp[m[0]]) != len(m):
+            continue  # a component since merged into a larger one
+        held[m] = hmax
+        cx.append(hist[:, 0])
+        cy.append(hist[:, 1])
+        cc.append(np.full(len(hist), comp[m[0]]))
+    cx, cy, cc = np.concatenate(cx), np.concatenate(cy), np.concatenate(cc)
+    r2 = (h + held.max()) * (1 + 1e-6)
+    if P * len(cx) <= 40000:  # every (centre, person): cheaper than a tree for small frames
+        dx = PX[s][None, :] - cx[:, None]
+        dy = PY[s][None, :] - cy[:, None]
+        ci, pk = np.nonzero(dx * dx + dy * dy < r2)
+    else:
+        prop = np.column_stack([PX[s], PY[s]])
+        hits = cKDTree(prop).query_ball_point(np.column_stack([cx, cy]), np.sqrt(r2) + 1e-6, return_sorted=False)
+        lens = np.fromiter((len(x) for x in hits), dtype=np.int64, count=len(hits))
+        ci = np.repeat(np.arange(len(hits)), lens)
+        pk = np.fromiter((k for x in hits for k in x), dtype=np.int64, count=int(lens.sum()))
+    other = comp[pk] != cc[ci]
+    ci, pk = ci[other], pk[other]
+    dx = PX[s, pk] - cx[ci]
+    dy = PY[s, pk] - cy[ci]
+    bad = dx * dx + dy * dy < (h + held[pk]) * (1 + 1e-9)
+    if not bad.any():
+        return None
+    return _merge(comp, cc[ci[bad]], comp[pk[bad]])
+
+
+def _merge(comp, a, b):
+    """Components ``comp`` with component pairs ``(a[k], b[k])`` joined."""
+    from ..neighbourhoods import _first_appearance, components
+
+    joined = components(int(comp.max()) + 1, a, b)
+    return _first_appearance(joined[comp])
 
 
 def tune_gcff(frames, strides=(0.4, 0.5, 0.6, 0.7, 0.8), mdls=(1.0, 2.0, 3.0, 4.0, 6.0, 8.0), T="2/3"):

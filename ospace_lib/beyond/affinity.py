@@ -27,18 +27,24 @@ from typing import Sequence
 
 import numpy as np
 
-from ..baselines.gcff import GCFF
+from ..baselines.gcff import GCFF, _split_segments
 from ..checkpoint import CheckpointError, read_checkpoint, register_kind, require, write_checkpoint
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..validation import check_positions
 from ..groups import labels_to_groups
 from ..metrics import score_both
+from ..neighbourhoods import close_pairs, components
 
 __all__ = ["pair_features", "pair_targets", "average_link", "AffinityDetector", "FeatureCache", "FEATURES",
            "GCFF_GRID", "CHECKPOINT_KIND"]
 
 #: GCFF parameters (stride m, mdl m²) whose co-membership is a pair feature.
 GCFF_GRID = tuple((s, m) for s in (0.5, 0.7, 0.9) for m in (1.0, 3.0, 6.0))
+#: Metres: the pair detector scores only pairs closer than this, and the pairs that
+#: some GCFF setting of :data:`GCFF_GRID` puts in one group; every other pair is taken
+#: to be below the cut (see :meth:`AffinityDetector.predict`; on every frame of the four
+#: datasets, no pair this far apart scores above 0.002).
+PAIR_REACH = 6.0
 #: Strides (m) at which the distance of two people's o-space proposals is a feature.
 PROPOSAL_STRIDES = (0.5, 0.7, 0.9)
 FEATURES = (("distance", "facing_sum", "facing_product", "side_sum", "relative_orientation",
@@ -58,7 +64,7 @@ def _gcff_models(grid: tuple, max_iter: int) -> tuple:
 
 
 def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10, *,
-                  validate: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  validate: bool = True, split: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Features of every pair of people in one frame.
 
     Parameters
@@ -74,6 +80,10 @@ def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10, *,
     validate : bool, default True
         Check shapes and finiteness first (:func:`~ospace_lib.datasets.check_positions`);
         ``False`` only for arrays that check already returned.
+    split : bool, default True
+        Run GCFF neighbourhood by neighbourhood (the same partitions, faster);
+        ``False``: on the whole frame, as before the split (the reference the tests hold
+        the split to).
 
     Returns
     -------
@@ -87,6 +97,33 @@ def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10, *,
     i, j = np.triu_indices(P, 1)
     if len(i) == 0:
         return np.zeros((0, len(FEATURES) - len(GCFF_GRID) + len(gcff_grid))), i, j
+    D = np.linalg.norm(xy[:, None] - xy[None], axis=2)
+    np.fill_diagonal(D, np.inf)
+    rank = np.argsort(np.argsort(D, axis=1, kind="stable"), axis=1, kind="stable")
+    nearest = D.min(axis=1)
+    if split:
+        labels = _gcff_labels(xy, yaw, tuple(gcff_grid), gcff_iter)
+    else:
+        labels = [GCFF(stride=st, mdl=m, max_iter=gcff_iter, split=False).partition(xy, yaw, validate=False)
+                  for st, m in gcff_grid]
+    return _pair_rows(xy, yaw, i, j, rank[i, j], rank[j, i], nearest, P, labels), i, j
+
+
+def _gcff_labels(xy, yaw, grid: tuple, gcff_iter: int) -> list:
+    """GCFF's partition of the frame for each setting of ``grid`` (all settings solved
+    together, neighbourhood by neighbourhood: :func:`~ospace_lib.baselines.gcff._split_segments`,
+    the partitions of :meth:`GCFF.partition <ospace_lib.baselines.gcff.GCFF.partition>`)."""
+    if len(xy) < 2 or not grid:
+        return [np.zeros(len(xy), dtype=np.int64) for _ in grid]
+    return _split_segments(xy, yaw, grid, gcff_iter)
+
+
+def _pair_rows(xy, yaw, i, j, rank_ij, rank_ji, nearest, P, labels) -> np.ndarray:
+    """The feature rows (:data:`FEATURES`) of the pairs ``(i[k], j[k])`` of one frame of
+    ``P`` people, given the frame's neighbour ranks of the pairs (``rank_ij``: j's rank
+    among i's neighbours by distance), each person's nearest-neighbour distance and the
+    GCFF labels of each setting. Every number is an elementwise function of those, so a
+    pair's row is the same bits whichever other pairs are computed with it."""
     d = xy[j] - xy[i]
     dist = np.linalg.norm(d, axis=1) + 1e-9
     bearing = np.arctan2(d[:, 1], d[:, 0])
@@ -98,16 +135,66 @@ def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10, *,
     heading = np.c_[np.cos(yaw), np.sin(yaw)]
     for s in PROPOSAL_STRIDES:
         f.append(np.linalg.norm((xy[i] + s * heading[i]) - (xy[j] + s * heading[j]), axis=1))
-    D = np.linalg.norm(xy[:, None] - xy[None], axis=2)
-    np.fill_diagonal(D, np.inf)
-    rank = np.argsort(np.argsort(D, axis=1, kind="stable"), axis=1, kind="stable")
-    nearest = D.min(axis=1)
-    f += [np.minimum(rank[i, j], rank[j, i]), np.maximum(rank[i, j], rank[j, i]), np.full(len(i), P),
+    f += [np.minimum(rank_ij, rank_ji), np.maximum(rank_ij, rank_ji), np.full(len(i), P),
           dist / (np.minimum(nearest[i], nearest[j]) + 1e-6)]
-    for g in _gcff_models(tuple(gcff_grid), gcff_iter):
-        lab = g.partition(xy, yaw, validate=False)
+    for lab in labels:
         f.append((lab[i] == lab[j]).astype(float))
-    return np.stack(f, axis=1).astype(float), i, j
+    return np.stack(f, axis=1).astype(float)
+
+
+class _Neighbours:
+    """A frame's pairs closer than ``reach`` metres, and the frame-level quantities of
+    any pair (neighbour ranks, nearest neighbours) computed without the (P, P) matrix.
+
+    The rank of j among i's neighbours is the number of people nearer to i than j
+    (ties: of lower index), so for a pair closer than ``reach`` it is found among i's
+    neighbours within ``reach``; for a pair farther apart, i's whole row of distances
+    is computed, as :func:`pair_features` computes it. Both give its bits exactly."""
+
+    def __init__(self, xy, reach):
+        self.xy = xy
+        self.P = len(xy)
+        self.reach = reach
+        self.i, self.j, self.dist = close_pairs(xy, reach)
+        src = np.r_[self.i, self.j]
+        dst = np.r_[self.j, self.i]
+        dd = np.r_[self.dist, self.dist]
+        order = np.lexsort((dst, dd, src))
+        src, dst, dd = src[order], dst[order], dd[order]
+        cnt = np.bincount(src, minlength=self.P)
+        start = np.cumsum(cnt) - cnt
+        self._key = src * self.P + dst
+        self._rank = np.arange(len(src)) - start[src]
+        order = np.argsort(self._key, kind="stable")
+        self._key, self._rank = self._key[order], self._rank[order]
+        self.nearest = np.full(self.P, np.inf)
+        has = cnt > 0
+        self.nearest[has] = dd[start[has]]
+
+    def _row(self, a):
+        row = np.linalg.norm(self.xy[a] - self.xy, axis=1)
+        row[a] = np.inf
+        return row
+
+    def ranks(self, i, j):
+        """``rank[i, j]`` of each pair (directed)."""
+        key = i * self.P + j
+        at = np.searchsorted(self._key, key)
+        at = np.minimum(at, max(len(self._key) - 1, 0))
+        found = (self._key[at] == key) if len(self._key) else np.zeros(len(key), bool)
+        out = np.where(found, self._rank[at] if len(self._key) else 0, 0)
+        for k in np.flatnonzero(~found):
+            row = self._row(i[k])
+            dij = row[j[k]]
+            out[k] = np.count_nonzero(row < dij) + np.count_nonzero(row[: j[k]] == dij)
+        return out
+
+    def nearest_of(self, people):
+        """Each person's nearest-neighbour distance (computed where unknown)."""
+        for a in np.unique(people):
+            if not np.isfinite(self.nearest[a]):
+                self.nearest[a] = self._row(a).min()
+        return self.nearest
 
 
 def pair_targets(frame) -> np.ndarray:
@@ -245,16 +332,74 @@ class _Forest:
         X = np.ascontiguousarray(X, dtype=float)
         if not np.all(np.isfinite(X)):
             raise ValueError("pair features must be finite")
+        node = self.leaves(X)
+        raw = self.baseline + self.value[node].sum(axis=1)
+        with np.errstate(over="ignore"):  # exp overflows to inf for very negative raw scores: p = 0
+            return 1.0 / (1.0 + np.exp(-raw))
+
+    def leaves(self, X) -> np.ndarray:
+        """The leaf (global node index) each row of ``X`` reaches in each tree, (n, trees).
+
+        Descends with scikit-learn's compiled tree walker where it is there (a tree's
+        nodes handed over as its predictor records, each leaf's "value" being the leaf's
+        own index, so the walk returns which leaf, not what it holds), else level by
+        level in numpy; both take ``x <= threshold`` to the left, so the leaves, and the
+        probabilities summed from them, are the same bits either way."""
         n, F = X.shape
+        walkers = self._walkers()
+        if walkers is not None and n:
+            walk, trees, empty, fmap = walkers
+            out = np.empty(n)
+            node = np.empty((n, len(trees)), dtype=np.int64)
+            for t, nodes in enumerate(trees):
+                walk(nodes, X, empty, empty, fmap, 1, out)
+                node[:, t] = out
+            return node
         flat = X.reshape(-1)
         offset = (np.arange(n) * F)[:, None]
         node = np.broadcast_to(self.roots, (n, len(self.roots))).copy()
         for _ in range(self.depth):
             go_right = flat[offset + self.feature[node]] > self.threshold[node]
             node = np.where(go_right, self.right[node], self.left[node])
-        raw = self.baseline + self.value[node].sum(axis=1)
-        with np.errstate(over="ignore"):  # exp overflows to inf for very negative raw scores: p = 0
-            return 1.0 / (1.0 + np.exp(-raw))
+        return node
+
+    def _walkers(self):
+        cached = getattr(self, "_walker_cache", None)
+        if cached is None:
+            cached = self._walker_cache = (_compiled_walkers(self) or False)
+        return cached or None
+
+
+def _compiled_walkers(forest):
+    """scikit-learn's compiled tree walker and each tree as its node records, or None
+    where that private interface is missing or the trees are not laid out one after
+    another (then :meth:`_Forest.leaves` walks in numpy)."""
+    try:
+        from sklearn.ensemble._hist_gradient_boosting._predictor import _predict_from_raw_data
+        from sklearn.ensemble._hist_gradient_boosting.common import PREDICTOR_RECORD_DTYPE
+    except ImportError:  # pragma: no cover - another scikit-learn
+        return None
+    roots = forest.roots.tolist()
+    ends = roots[1:] + [len(forest.feature)]
+    trees = []
+    for r, e in zip(roots, ends):
+        own = np.arange(r, e)
+        left, right = forest.left[r:e], forest.right[r:e]
+        leaf = left == own
+        inside = lambda a: np.all((a >= r) & (a < e))  # noqa: E731
+        if e <= r or not (inside(left) and inside(right)) or np.any(leaf != (right == own)):
+            return None
+        nodes = np.zeros(e - r, dtype=PREDICTOR_RECORD_DTYPE)
+        nodes["value"] = own
+        nodes["feature_idx"] = forest.feature[r:e]
+        nodes["num_threshold"] = forest.threshold[r:e]
+        nodes["left"] = left - r
+        nodes["right"] = right - r
+        nodes["is_leaf"] = leaf
+        trees.append(nodes)
+    F = int(forest.feature.max()) + 1 if len(forest.feature) else 1
+    return (_predict_from_raw_data, trees, np.zeros((0, 8), dtype=np.uint32),
+            np.zeros(max(F, 1), dtype=np.uint32))
 
 
 class FeatureCache:
@@ -410,19 +555,92 @@ class AffinityDetector(Detector):
         xy, yaw = check_positions(xy, yaw)
         return self._partition(xy, yaw, self._resolve_T(T))[0]
 
+    #: Score and cluster neighbourhood by neighbourhood (the same groups; see :meth:`predict`).
+    #: ``False``: every pair of the frame, as before the split.
+    split = True
+
     def _partition(self, xy, yaw, T: str) -> tuple[np.ndarray, np.ndarray]:
-        """Average-linkage labels of checked arrays, and the pair probabilities."""
+        """Average-linkage labels of checked arrays, and the pair probabilities
+        (``numpy.triu_indices`` order; without the split only)."""
         self._fitted()
-        X = pair_features(xy, yaw, self.gcff_grid, self.gcff_iter, validate=False)[0]
+        X = pair_features(xy, yaw, self.gcff_grid, self.gcff_iter, validate=False, split=False)[0]
         prob = self._probabilities(X)
         return average_link(len(xy), prob, self.thresholds_[T]), prob
 
+    def _split_partition(self, xy, yaw, thresholds) -> tuple[list, tuple]:
+        """Average-linkage labels of checked arrays for each threshold, and the pairs
+        scored ``(i, j, p)``, neighbourhood by neighbourhood (see :meth:`predict`)."""
+        self._fitted()
+        P = len(xy)
+        if P < 2:
+            e = np.zeros(0, dtype=np.int64)
+            return [np.arange(P)] * len(thresholds), (e, e, np.zeros(0))
+        hood = _Neighbours(xy, PAIR_REACH)
+        labels = _gcff_labels(xy, yaw, self.gcff_grid, self.gcff_iter)
+        # the pairs scored: closer than PAIR_REACH, or together in some GCFF setting
+        keys = [hood.i * P + hood.j]
+        for lab in labels:
+            order = np.argsort(lab, kind="stable")
+            sl = lab[order]
+            cut = np.flatnonzero(np.diff(sl)) + 1
+            for g in np.split(order, cut):
+                if len(g) > 1:
+                    g = np.sort(g)
+                    a, b = np.triu_indices(len(g), 1)
+                    keys.append(g[a] * P + g[b])
+        key = np.unique(np.concatenate(keys))
+        i, j = key // P, key % P
+        prob = self._pair_prob(xy, yaw, i, j, hood, labels)
+        out = []
+        for thr in thresholds:
+            out.append(self._link(xy, yaw, i, j, prob, hood, labels, thr))
+        return out, (i, j, prob)
+
+    def _pair_prob(self, xy, yaw, i, j, hood, labels):
+        near = hood.nearest_of(np.r_[i, j])
+        X = _pair_rows(xy, yaw, i, j, hood.ranks(i, j), hood.ranks(j, i), near, len(xy), labels)
+        return self._probabilities(X)
+
+    def _link(self, xy, yaw, i, j, prob, hood, labels, thr):
+        """Average linkage on each connected component of the pairs above the cut (less
+        1e-9): a pair of different components is below the cut, so no average across
+        components can pass it, and each component's merges are the whole frame's."""
+        P = len(xy)
+        edge = prob > thr - 1e-9
+        comp = components(P, i[edge], j[edge])
+        part = np.empty(P, dtype=np.int64)
+        nxt = 0
+        order = np.argsort(comp, kind="stable")
+        cut = np.flatnonzero(np.diff(comp[order])) + 1
+        key = i * P + j  # sorted (np.unique made it)
+        for m in np.split(order, cut):
+            if len(m) == 1:
+                part[m] = nxt
+                nxt += 1
+                continue
+            m = np.sort(m)
+            a, b = np.triu_indices(len(m), 1)
+            gi, gj = m[a], m[b]
+            want = gi * P + gj
+            at = np.minimum(np.searchsorted(key, want), len(key) - 1)
+            miss = key[at] != want
+            pk = prob[at]
+            if miss.any():  # pairs of one component beyond PAIR_REACH: scored now
+                pk[miss] = self._pair_prob(xy, yaw, gi[miss], gj[miss], hood, labels)
+            lab = average_link(len(m), pk, thr)
+            part[m] = lab + nxt
+            nxt += int(lab.max()) + 1
+        return part
+
     def _detect(self, xy, yaw, T, room=None) -> Detection:
         # room: pair affinities use no room map
-        part, prob = self._partition(xy, yaw, T)
         P = len(xy)
         aff = np.eye(P)
-        i, j = np.triu_indices(P, 1)
+        if self.split:
+            (part,), (i, j, prob) = self._split_partition(xy, yaw, [self.thresholds_[T]])
+        else:
+            part, prob = self._partition(xy, yaw, T)
+            i, j = np.triu_indices(P, 1)
         aff[i, j] = aff[j, i] = prob
         return Detection.from_partition(part, proposal_centres(xy, yaw, self.stride), {"affinity": aff})
 
@@ -433,6 +651,21 @@ class AffinityDetector(Detector):
         accepted for the common interface and unused. Each group's centre is the mean of
         its members' o-space proposals, :attr:`stride` metres in front of them;
         ``extras["affinity"]`` holds the (P, P) same-group probabilities (1 on the diagonal).
+
+        Neighbourhoods (:attr:`split`, default): only the pairs closer than
+        :data:`PAIR_REACH` (6 m) and the pairs some GCFF setting of the features puts
+        together are scored (``extras["affinity"]`` is 0 for the others); GCFF runs
+        neighbourhood by neighbourhood (its exact split); the frame-level features are
+        those of the whole frame (``n_people`` is everyone, neighbour ranks and the
+        nearest neighbour are found among the people within reach, where they lie, or
+        on the whole row of distances); and average linkage runs on each connected
+        component of the pairs above the cut. Each of these gives the whole frame's
+        numbers bit for bit, but one: a pair not scored is taken to be below the cut.
+        That is not provable from the trees (their leaves allow high scores at any
+        distance), so it is measured: on every annotated frame of the four datasets no
+        pair 6 m or more apart scores above 0.002 (the cuts are 0.4 and 0.5), and the
+        groups are those of the whole-frame computation on every frame
+        (``tests/test_neighbourhoods.py``). ``det.split = False`` scores every pair.
         """
         return super().predict(xy, yaw, T=T, room=room)
 
@@ -450,6 +683,13 @@ class AffinityDetector(Detector):
         """
         T = self._resolve_T(T)
         frames = as_frames(frames)
+        if probabilities is None and self.split:
+            out = []
+            for f in frames:
+                xy, yaw = check_positions(f.xy, f.yaw)
+                (part,), _ = self._split_partition(xy, yaw, [self.thresholds_[T]])
+                out.append(labels_to_groups(f.ids, part))
+            return out
         if probabilities is None:
             probabilities = self.frame_probabilities(frames)
         return _cut(frames, probabilities, self.thresholds_[T])
