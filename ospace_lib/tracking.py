@@ -1,0 +1,269 @@
+"""Groups over time, for a robot: ids that persist while a group does, and what changed.
+
+:class:`GroupTracker` wraps any :class:`~ospace_lib.detection.Detector`. Frames go in
+in time order (:meth:`GroupTracker.update`, one at a time, or :meth:`GroupTracker.run`);
+for each it gives the groups with an id each and the events of that frame:
+
+* ``formed``: a group with no predecessor (its id is new);
+* ``joined`` / ``left``: a person entered or quit a group that keeps its id;
+* ``dissolved``: a group of the previous frame with no successor.
+
+**Ids.** Each group of the frame is matched to a group of the previous frame by its
+members (people are known by their tracker ids): the pairs with the highest Jaccard
+overlap first, each group matched at most once, an overlap of at least
+``min_overlap`` (default 1/2) needed. So one person joining a pair (2/3) or leaving a
+trio (2/3) keeps the id; a pair that loses a member is no group any more.
+
+**Smoothing** (``smooth=n``, causal): a pair of people changes state (together or
+apart) only when the detector has said the new state on at least ``k`` of the last
+``n`` frames in which both were there (``k``: a majority of ``n`` unless given), a
+hysteresis on the detector's co-membership; the groups are the connected components of
+the pairs together. A one-frame flicker of the detector then splits no group and
+merges none. Only frames up to ``t`` are used for frame ``t``; ``smooth=0`` (default)
+takes each frame's groups as detected.
+
+The command line: ``python -m ospace_lib track --data CocktailParty --out track.jsonl
+[--smooth N] [--annotated-only]`` writes one JSON line per frame,
+``{"timestamp": ..., "groups": [{"id": 3, "members": [ids...]}, ...], "events": [...]}``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .detection import Detector, as_frames
+from .neighbourhoods import components
+
+__all__ = ["GroupTracker", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
+
+
+@dataclass(frozen=True)
+class TrackedGroup:
+    """A group of one frame: its persistent ``id`` and its members' ids, ascending."""
+
+    id: int
+    members: tuple
+
+
+@dataclass(frozen=True)
+class TrackedFrame:
+    """One frame's tracked groups and events (each event a dict: ``type``, ``group``, and
+    ``person`` for ``joined``/``left``, ``members`` for ``formed``/``dissolved``)."""
+
+    timestamp: object
+    groups: list
+    events: list = field(default_factory=list)
+
+    def record(self) -> dict:
+        """The JSON line's content."""
+        return {"timestamp": self.timestamp,
+                "groups": [{"id": g.id, "members": list(g.members)} for g in self.groups],
+                "events": self.events}
+
+    @property
+    def member_groups(self) -> list:
+        """The groups as tuples of ids, as the metric takes them."""
+        return [g.members for g in self.groups]
+
+
+class GroupTracker:
+    """Conversational groups tracked over frames (see the module docstring).
+
+    Parameters
+    ----------
+    detector : Detector
+        Any detector of the contract (``predict(xy, yaw, T=...)``).
+    smooth : int, default 0
+        The window ``n`` of the causal smoothing, in frames; 0 or 1: none.
+    k : int, optional
+        Frames of the window that must say a pair's new state; default a majority,
+        ``n // 2 + 1``.
+    min_overlap : float, default 0.5
+        Smallest Jaccard overlap of members for a group to keep a previous group's id.
+    T : {"2/3", "1"}, optional
+        Passed to the detector.
+    """
+
+    def __init__(self, detector: Detector, smooth: int = 0, k: int | None = None, min_overlap: float = 0.5,
+                 T=None):
+        if not hasattr(detector, "predict"):
+            raise ValueError(f"detector must be a Detector, got {type(detector).__name__}")
+        self.detector = detector
+        self.smooth = int(smooth)
+        if self.smooth < 0:
+            raise ValueError(f"smooth must be >= 0, got {smooth!r}")
+        self.k = (self.smooth // 2 + 1) if k is None else int(k)
+        if self.smooth > 1 and not 1 <= self.k <= self.smooth:
+            raise ValueError(f"k must be between 1 and smooth={self.smooth}, got {k!r}")
+        if not 0 < min_overlap <= 1:
+            raise ValueError(f"min_overlap must be in (0, 1], got {min_overlap!r}")
+        self.min_overlap = float(min_overlap)
+        self.T = T
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every frame seen (ids start again from 0)."""
+        self._prev = []          # [(id, frozenset members)]
+        self._next_id = 0
+        self._votes = {}         # (a, b) -> deque of 0/1, the detector's word on the pair
+        self._state = set()      # pairs (a, b), a < b, together after smoothing
+
+    # ------------------------------------------------------------------ one frame
+    def update(self, frame) -> TrackedFrame:
+        """Track one frame (anything with ``ids``, ``xy``, ``yaw``; ``timestamp`` if it has one)."""
+        ids = [int(i) for i in np.asarray(frame.ids).reshape(-1)]
+        det = self.detector.predict(frame.xy, frame.yaw, T=self.T)
+        groups = [tuple(sorted(ids[p] for p in g)) for g in det.groups]
+        if self.smooth > 1:
+            groups = self._smoothed(ids, groups)
+        return self._assign(getattr(frame, "timestamp", None), groups)
+
+    def run(self, frames) -> list:
+        """:meth:`update` on each frame in order (a Dataset or a sequence of frames)."""
+        return [self.update(f) for f in as_frames(frames)]
+
+    # ------------------------------------------------------------------ smoothing
+    def _smoothed(self, ids, groups) -> list:
+        together = {(a, b) for g in groups for x, a in enumerate(g) for b in g[x + 1:]}
+        present = sorted(ids)
+        here = set(present)
+        # pairs with a history or together now; pairs of people gone are forgotten
+        for key in list(self._votes):
+            if key[0] not in here or key[1] not in here:
+                del self._votes[key]
+                self._state.discard(key)
+        for key in together:
+            self._votes.setdefault(key, deque(maxlen=self.smooth))
+        state = set()
+        for key, votes in list(self._votes.items()):
+            votes.append(1 if key in together else 0)
+            yes = sum(votes)
+            no = len(votes) - yes
+            if key in self._state:
+                keep = no < self.k
+            else:
+                keep = yes >= self.k
+            if keep:
+                state.add(key)
+            elif yes == 0:
+                del self._votes[key]  # apart in the whole window: nothing to remember
+        self._state = state
+        index = {p: n for n, p in enumerate(present)}
+        a = [index[x] for x, _ in state]
+        b = [index[y] for _, y in state]
+        comp = components(len(present), a, b)
+        out = {}
+        for p, c in zip(present, comp.tolist()):
+            out.setdefault(c, []).append(p)
+        return [tuple(g) for g in out.values() if len(g) >= 2]
+
+    # ------------------------------------------------------------------ ids and events
+    def _assign(self, timestamp, groups) -> TrackedFrame:
+        cur = [frozenset(g) for g in groups]
+        pairs = []
+        for pi, (gid, pm) in enumerate(self._prev):
+            for ci, cm in enumerate(cur):
+                inter = len(pm & cm)
+                if inter:
+                    jac = inter / len(pm | cm)
+                    if jac >= self.min_overlap:
+                        pairs.append((-jac, -inter, gid, ci, pi))
+        pairs.sort()
+        taken_prev, match = set(), {}
+        for _, _, gid, ci, pi in pairs:
+            if pi in taken_prev or ci in match:
+                continue
+            taken_prev.add(pi)
+            match[ci] = pi
+        events, out, nxt = [], [], []
+        for ci, cm in enumerate(cur):
+            members = tuple(sorted(cm))
+            if ci in match:
+                gid, pm = self._prev[match[ci]]
+                for p in sorted(cm - pm):
+                    events.append({"type": "joined", "group": gid, "person": p})
+                for p in sorted(pm - cm):
+                    events.append({"type": "left", "group": gid, "person": p})
+            else:
+                gid = self._next_id
+                self._next_id += 1
+                events.append({"type": "formed", "group": gid, "members": list(members)})
+            out.append(TrackedGroup(gid, members))
+            nxt.append((gid, cm))
+        for pi, (gid, pm) in enumerate(self._prev):
+            if pi not in taken_prev:
+                events.append({"type": "dissolved", "group": gid, "members": sorted(pm)})
+        self._prev = nxt
+        out.sort(key=lambda g: g.members)
+        return TrackedFrame(timestamp, out, events)
+
+
+def id_switches(tracked, gap: int = 30) -> int:
+    """How often a group's id changes while its members do not: the times a set of
+    members comes back (within ``gap`` frames of when it was last seen) under another
+    id than it last had."""
+    last = {}  # members -> (frame index, id)
+    n = 0
+    for t, fr in enumerate(tracked):
+        for g in fr.groups:
+            seen = last.get(g.members)
+            if seen is not None and t - seen[0] <= gap and seen[1] != g.id:
+                n += 1
+            last[g.members] = (t, g.id)
+    return n
+
+
+def track_records(detector, frames, smooth=0, T=None) -> list:
+    """The JSON records of :class:`GroupTracker` over ``frames``."""
+    return [fr.record() for fr in GroupTracker(detector, smooth=smooth, T=T).run(frames)]
+
+
+# ---------------------------------------------------------------------- command line
+
+
+def add_parser(sub) -> None:
+    """The ``track`` subcommand of ``python -m ospace_lib``."""
+    t = sub.add_parser("track", help="track groups over every frame, one JSON line each (ids and events)")
+    t.add_argument("--data", required=True, help="dataset name or folder")
+    t.add_argument("--out", required=True, help="output .jsonl file")
+    t.add_argument("--smooth", type=int, default=0, help="causal smoothing window in frames (0: none)")
+    t.add_argument("--annotated-only", action="store_true", help="only the annotated frames (default: every frame)")
+    t.add_argument("--method", default="affinity",
+                   help="gcff (the dataset's published setting), or a pretrained name or checkpoint (default: affinity)")
+    t.add_argument("--tuned-for", choices=["2/3", "1"], default=None, help="decisions tuned for this T")
+    t.add_argument("--angle", choices=["head", "body"], default="head", help="SALSA: which orientation")
+    t.set_defaults(func=cmd_track)
+
+
+def _detector(method, ds):
+    if method == "gcff":
+        from .baselines.gcff import GCFF
+
+        if ds.stride is None or ds.mdl is None:
+            raise ValueError(f"{ds.name} has no published GCFF parameters; use --method affinity")
+        return GCFF(stride=ds.stride, mdl=ds.mdl)
+    from .registry import WEIGHTS, load, pretrained
+
+    if not Path(method).exists() and method in WEIGHTS:
+        return pretrained(method)
+    return load(method)
+
+
+def cmd_track(args) -> None:
+    from .datasets import load_dataset
+
+    ds = load_dataset(args.data, annotated_only=args.annotated_only, angle=args.angle)
+    det = _detector(args.method, ds)
+    tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "w", encoding="utf-8") as fh:
+        for f in ds.frames:
+            fh.write(json.dumps(tracker.update(f).record()) + "\n")
+    print(f"wrote {len(ds.frames)} frames to {out}", file=sys.stderr)

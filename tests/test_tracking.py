@@ -1,0 +1,136 @@
+"""GroupTracker: ids that persist, events, causal smoothing, and the ``track`` command."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ospace_lib.baselines.gcff import GCFF
+from ospace_lib.cli import main
+from ospace_lib.datasets import Frame
+from ospace_lib.tracking import GroupTracker, id_switches
+
+#: GCFF with the synthetic scenes' setting: a group on a 0.7 m circle facing its centre
+MODEL = GCFF(stride=0.7, mdl=3.0)
+
+
+def _circle(centre, n, r=0.7, start=0.0):
+    a = start + 2 * np.pi * np.arange(n) / n
+    xy = np.asarray(centre) + r * np.c_[np.cos(a), np.sin(a)]
+    return xy, a + np.pi
+
+
+def _frame(t, parts, alone=()):
+    """A frame of groups ``parts``: [(ids, centre), ...], plus people alone far away."""
+    ids, xy, yaw = [], [], []
+    for members, centre in parts:
+        p, y = _circle(centre, len(members))
+        ids += list(members)
+        xy.append(p)
+        yaw.append(y)
+    for k, pid in enumerate(alone):
+        ids.append(pid)
+        xy.append(np.array([[30.0 + 6 * k, 30.0]]))
+        yaw.append(np.array([0.3]))
+    return Frame(timestamp=t, ids=ids, xy=np.vstack(xy), yaw=np.concatenate(yaw))
+
+
+def _story():
+    """Two groups; person 5 joins group A at t=2 and leaves at t=4; group B dissolves at t=5."""
+    A, B = (0.0, 0.0), (8.0, 0.0)
+    return [
+        _frame(0, [((1, 2, 3), A), ((7, 8), B)], alone=(5,)),
+        _frame(1, [((1, 2, 3), A), ((7, 8), B)], alone=(5,)),
+        _frame(2, [((1, 2, 3, 5), A), ((7, 8), B)]),
+        _frame(3, [((1, 2, 3, 5), A), ((7, 8), B)]),
+        _frame(4, [((1, 2, 3), A), ((7, 8), B)], alone=(5,)),
+        _frame(5, [((1, 2, 3), A)], alone=(5, 7, 8)),
+    ]
+
+
+def test_ids_persist_through_a_join_and_a_leave():
+    out = GroupTracker(MODEL).run(_story())
+    assert [fr.member_groups for fr in out][:3] == [[(1, 2, 3), (7, 8)], [(1, 2, 3), (7, 8)],
+                                                    [(1, 2, 3, 5), (7, 8)]]
+    ida = {fr.groups[0].id for fr in out}
+    assert len(ida) == 1                                   # group A keeps its id throughout
+    idb = out[0].groups[1].id
+    assert all(fr.groups[1].id == idb for fr in out[:5]) and idb not in ida
+
+
+def test_events_are_emitted():
+    out = GroupTracker(MODEL).run(_story())
+    a, b = out[0].groups[0].id, out[0].groups[1].id
+    ev = [[(e["type"], e["group"], e.get("person")) for e in fr.events] for fr in out]
+    assert sorted(ev[0]) == sorted([("formed", a, None), ("formed", b, None)])
+    assert ev[1] == []
+    assert ev[2] == [("joined", a, 5)]
+    assert ev[4] == [("left", a, 5)]
+    assert ev[5] == [("dissolved", b, None)]
+    assert out[0].events[0]["members"] in ([1, 2, 3], [7, 8])
+
+
+def test_a_one_frame_flicker_is_suppressed_by_smoothing():
+    A = (0.0, 0.0)
+    together = [_frame(t, [((1, 2, 3), A)]) for t in range(4)]
+    # t=4: the detector sees the group broken (members scattered), for one frame only
+    broken = Frame(timestamp=4, ids=[1, 2, 3], xy=[[0, 0], [9, 0], [0, 9]], yaw=[0.0, 1.0, 2.0])
+    frames = together + [broken] + [_frame(t, [((1, 2, 3), A)]) for t in range(5, 9)]
+    raw = GroupTracker(MODEL).run(frames)
+    assert raw[4].groups == [] and raw[5].groups[0].id != raw[3].groups[0].id   # the id is lost
+    assert id_switches(raw) == 1
+    smooth = GroupTracker(MODEL, smooth=5).run(frames)
+    assert [fr.member_groups for fr in smooth[:2]] == [[], []]             # formed once 3 of 5 frames say so
+    assert all(fr.member_groups == [(1, 2, 3)] for fr in smooth[2:])          # then never split
+    assert len({fr.groups[0].id for fr in smooth[2:]}) == 1 and id_switches(smooth) == 0
+    assert all(e["type"] == "formed" for fr in smooth for e in fr.events)
+    # a lasting change does go through, a majority of the window later
+    apart = together + [Frame(timestamp=t, ids=[1, 2, 3], xy=[[0, 0], [9, 0], [0, 9]], yaw=[0.0, 1.0, 2.0])
+                        for t in range(4, 10)]
+    late = GroupTracker(MODEL, smooth=5).run(apart)
+    assert late[5].groups and late[-1].groups == []
+    assert any(e["type"] == "dissolved" for fr in late for e in fr.events)
+
+
+def test_causal_output_at_t_does_not_depend_on_later_frames(cocktail):
+    frames = cocktail.frames[100:160]
+    for smooth in (0, 5):
+        full = [fr.record() for fr in GroupTracker(MODEL, smooth=smooth).run(frames)]
+        for cut in (10, 37):
+            part = [fr.record() for fr in GroupTracker(MODEL, smooth=smooth).run(frames[:cut])]
+            assert part == full[:cut]
+        # and changing the future changes nothing of the past
+        later = frames[:20] + [f.replace(xy=f.xy[::-1], yaw=f.yaw[::-1]) for f in frames[20:]]
+        assert [fr.record() for fr in GroupTracker(MODEL, smooth=smooth).run(later)][:20] == full[:20]
+
+
+def test_the_tracker_wraps_any_detector():
+    with pytest.raises(ValueError, match="Detector"):
+        GroupTracker(object())
+    with pytest.raises(ValueError, match="smooth"):
+        GroupTracker(MODEL, smooth=-1)
+    with pytest.raises(ValueError, match="k must"):
+        GroupTracker(MODEL, smooth=3, k=4)
+
+
+def test_the_cli_writes_the_documented_lines(synthetic, tmp_path, capsys):
+    out = tmp_path / "track.jsonl"
+    assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--method", "gcff",
+                 "--smooth", "3"]) == 0
+    lines = [json.loads(x) for x in out.read_text().splitlines()]
+    assert [rec["timestamp"] for rec in lines] == [f.timestamp for f in synthetic.frames]
+    for rec in lines:
+        assert set(rec) == {"timestamp", "groups", "events"}
+        for g in rec["groups"]:
+            assert set(g) == {"id", "members"} and isinstance(g["id"], int) and len(g["members"]) >= 2
+            assert g["members"] == sorted(g["members"])
+        for e in rec["events"]:
+            assert e["type"] in ("formed", "joined", "left", "dissolved") and isinstance(e["group"], int)
+    assert any(rec["groups"] for rec in lines)
+    first = next(rec for rec in lines if rec["groups"])
+    assert {e["type"] for e in first["events"]} == {"formed"}
+    ann = tmp_path / "ann.jsonl"
+    assert main(["track", "--data", str(synthetic.gcff), "--out", str(ann), "--annotated-only"]) == 0
+    assert len(ann.read_text().splitlines()) == len(synthetic.annotated) < len(lines)
+    assert main(["track", "--data", str(tmp_path / "nowhere"), "--out", str(ann)]) == 2
+    assert "error" in capsys.readouterr().err
