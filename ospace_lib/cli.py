@@ -1,4 +1,4 @@
-"""Command line: ``python -m ospace_lib {fetch,predict,score,train,pretrain,reproduce} ...``.
+"""Command line: ``python -m ospace_lib {fetch,predict,score,train,pretrain,reproduce,track} ...``.
 
 Every error a user can cause (unknown dataset, unreadable file, frames missing from a
 prediction file) ends the program with status 2 and one line on stderr.
@@ -160,6 +160,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quick", action="store_true", help="short schedules (for smoke tests)")
     r.add_argument("--paper-only", action="store_true", help="skip the beyond-the-paper experiments")
     r.set_defaults(func=cmd_reproduce)
+
+    from .tracking import add_parser as add_track_parser  # track: groups over time, ids and events
+
+    add_track_parser(sub)
     return p
 
 
