@@ -6,32 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
+# one drawing of a frame for the report and the lessons (re-exported here for old imports)
+from ..plot import draw_frame
+
 __all__ = ["write_figures", "draw_frame"]
-
-
-def draw_frame(ax, frame, groups=None, grid=None, hm=None, title=""):
-    """People as oriented markers coloured by group (singletons grey), over a heatmap."""
-    import matplotlib.pyplot as plt
-
-    if hm is not None:
-        ax.imshow(hm, origin="lower", extent=grid.plot_extent(), cmap="magma", vmin=0, vmax=1)
-    groups = frame.groups if groups is None else groups
-    colour = {}
-    cmap = plt.get_cmap("tab10")
-    for k, g in enumerate([g for g in groups if len(g) >= 2]):
-        for m in g:
-            colour[int(m)] = cmap(k % 10)
-    for i, (x, y), t in zip(frame.ids, frame.xy, frame.yaw):
-        c = colour.get(int(i), (0.6, 0.6, 0.6, 1))
-        ax.plot(x, y, "o", color=c, ms=7, mec="white")
-        ax.arrow(x, y, 0.35 * np.cos(t), 0.35 * np.sin(t), color=c, width=0.03, head_width=0.12,
-                 length_includes_head=True)
-    if grid is not None:
-        l, r, b, t = grid.plot_extent()
-        ax.set_xlim(l, r)
-        ax.set_ylim(b, t)
-    ax.set_aspect("equal")
-    ax.set_title(title, fontsize=9)
 
 
 def _multigroup_share(path):
@@ -76,8 +54,10 @@ def _test_frames(path, det, hms):
     fig, axes = plt.subplots(2, 4, figsize=(12, 6.5))
     for col, (f1, i, g) in enumerate(picks):
         kind = "good" if col < 2 else "bad"
-        draw_frame(axes[0, col], ds[i], None, det.grid, frame_heatmap(ds[i], det.grid, det.D), f"frame {i}: truth")
-        draw_frame(axes[1, col], ds[i], g, det.grid, hms[i], f"frame {i}: predicted ({kind}, F1 {f1:.2f})")
+        draw_frame(axes[0, col], ds[i], None, det.grid, frame_heatmap(ds[i], det.grid, det.D), f"frame {i}: truth",
+                   cmap="magma")
+        draw_frame(axes[1, col], ds[i], g, det.grid, hms[i], f"frame {i}: predicted ({kind}, F1 {f1:.2f})",
+                   cmap="magma")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -86,25 +66,29 @@ def _test_frames(path, det, hms):
 def _folds(path, results):
     import matplotlib.pyplot as plt
 
-    ex = results["experiments"]
+    from ..results import Results
+
+    r = Results(results["experiments"])
+    ex = r.experiments
 
     def f1(name, k, T):
-        for e in ex:
-            if e["name"] == name and e["split"] == f"cv5-fold{k}" and e["part"] == "test":
-                return e[T]["f1"]
-        return None
+        # the NAME / NAME-T1 rule is Results.f1's
+        try:
+            return r.f1(name, T, split=f"cv5-fold{k}", part="test")
+        except KeyError:
+            return None
 
-    series = [("paper model", "paper-unweighted", "paper-unweighted-T1"), ("GCFF", "gcff", "gcff")]
-    series += [(n, n, n + "-T1") for n in sorted({e["name"] for e in ex if e["name"].startswith("beyond-")
-                                                  and not e["name"].endswith("-T1")})]
-    series = [s for s in series if f1(s[1], 1, "T=2/3") is not None]
+    series = [("paper model", "paper-unweighted"), ("GCFF", "gcff")]
+    series += [(n, n) for n in sorted({e["name"] for e in ex if e["name"].startswith("beyond-")
+                                       and not e["name"].endswith("-T1")})]
+    series = [s for s in series if f1(s[1], 1, "T=2/3") is not None and f1(s[1], 1, "T=1") is not None]
     if not series:
         return
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.2), sharey=True)
     w = 0.8 / len(series)
     for ax, T in zip(axes, ("T=2/3", "T=1")):
-        for j, (label, n23, n1) in enumerate(series):
-            vals = [f1(n23 if T == "T=2/3" else n1, k, T) for k in range(1, 6)]
+        for j, (label, name) in enumerate(series):
+            vals = [f1(name, k, T) for k in range(1, 6)]
             ax.bar(np.arange(1, 6) + (j - (len(series) - 1) / 2) * w, vals, w, label=label)
         ax.set_title(f"test F1 per fold, {T}")
         ax.set_xlabel("fold")

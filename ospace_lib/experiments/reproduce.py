@@ -16,6 +16,10 @@ from pathlib import Path
 from ..datasets import KNOWN_DATASETS, DatasetError, load_dataset
 from ..predictions import score_prediction_file, write_predictions
 from ..reference import PAPER_TEST_DROP, PAPER_VAL_F1, PUBLISHED_GCFF
+# the results.json lookups and the paper's claims live in ospace_lib.results, which the lessons read too
+from ..results import claims_markdown
+from ..results import find as _find
+from ..results import fmt_prf as _fmt
 
 __all__ = ["reproduce", "render_markdown"]
 
@@ -120,17 +124,6 @@ def _model_runs(out: Path, entry: _Entries, quick: bool, seed: int, figures: dic
     return entries
 
 
-def _find(ex, **kw):
-    for e in ex:
-        if all(e.get(k) == v for k, v in kw.items()):
-            return e
-    return None
-
-
-def _fmt(s):
-    return f"{s['precision']:.3f} / {s['recall']:.3f} / {s['f1']:.3f}"
-
-
 def _paper_tables(ex) -> list:
     """Figures 7-9 of the paper as tables: each model's T=2/3 column from its T=2/3-tuned
     decoder and its T=1 column from its T=1-tuned one; GCFF beside them."""
@@ -149,7 +142,7 @@ def _paper_tables(ex) -> list:
     lines += ["", f"The paper reports validation F1 {PAPER_VAL_F1['T=2/3']:.2f} (T=2/3) and {PAPER_VAL_F1['T=1']:.2f} (T=1) "
               f"for its unweighted model, a test F1 about {100 * PAPER_TEST_DROP:.0f} % lower, and that weighting multi-group frames "
               "trades a little validation F1 for a little test F1.", ""]
-    lines += _claims(ex)
+    lines += claims_markdown(ex)
     folds = [(_find(ex, name="paper-unweighted", split=f"cv5-fold{k}", part="test"),
               _find(ex, name="paper-unweighted-T1", split=f"cv5-fold{k}", part="test"),
               _find(ex, name="gcff", split=f"cv5-fold{k}", part="test")) for k in range(1, 6)]
@@ -166,30 +159,6 @@ def _paper_tables(ex) -> list:
                      f"{mean([g['T=2/3']['f1'] for _, _, g in folds]):.3f} | {mean([g['T=1']['f1'] for _, _, g in folds]):.3f} |")
         lines.append("")
     return lines
-
-
-def _claims(ex) -> list:
-    """The paper's three claims, confirmed or refuted from the numbers."""
-    f = lambda name, part, T: _find(ex, name=name if T == "T=2/3" else name + "-T1", split="seq80", part=part)[T]["f1"]
-    out = ["### The paper's claims, checked", ""]
-    v23, v1 = f("paper-unweighted", "val", "T=2/3"), f("paper-unweighted", "val", "T=1")
-    near = abs(v23 - PAPER_VAL_F1["T=2/3"]) <= 0.05 and abs(v1 - PAPER_VAL_F1["T=1"]) <= 0.05
-    reached = v23 >= PAPER_VAL_F1["T=2/3"] and v1 >= PAPER_VAL_F1["T=1"]
-    out.append(f"- *Validation near {PAPER_VAL_F1['T=2/3']:.2f} / {PAPER_VAL_F1['T=1']:.2f}*: we measure {v23:.3f} / {v1:.3f}: "
-               + ("confirmed" if near or reached else "refuted") + (" (at or above the paper's numbers)." if reached else "."))
-    t23, t1 = f("paper-unweighted", "test", "T=2/3"), f("paper-unweighted", "test", "T=1")
-    drop = 1 - t23 / v23 if v23 else 0.0
-    out.append(f"- *Test far lower*: test F1 {t23:.3f} / {t1:.3f}, {100 * drop:.0f} % below validation at T=2/3: "
-               + ("confirmed." if drop >= 0.15 else "refuted."))
-    wv, wt = f("paper-weighted", "val", "T=2/3"), f("paper-weighted", "test", "T=2/3")
-    trade = wv <= v23 and wt >= t23
-    out.append(f"- *Weighting trades a little validation for a little test* (T=2/3): validation {v23:.3f} -> {wv:.3f}, "
-               f"test {t23:.3f} -> {wt:.3f}: " + ("confirmed." if trade else "not confirmed."))
-    g = _find(ex, name="gcff", split="seq80", part="test")
-    out.append(f"- On the same 32 test frames GCFF scores {g['T=2/3']['f1']:.3f} / {g['T=1']['f1']:.3f}: "
-               "the test frames are not hard for it.")
-    out.append("")
-    return out
 
 
 def render_markdown(results: dict) -> str:
