@@ -76,20 +76,36 @@ def cmd_score(args):
 
 def cmd_train(args):
     from .datasets import load_dataset
-    from .experiments.splits import dataset_room_image, split_parts
-    from .augment import FLIPS
-    from .train import TrainConfig, fit
+    from .experiments.splits import dataset_room_image, part_frames, split_parts
 
     if len(args.data) != 1:
         raise CliError("training on several rooms at once is not supported yet: give one --data")
     ds = load_dataset(args.data[0])
     parts = split_parts(len(ds), args.split)
+    train = part_frames(ds, parts["train"])
+    val = part_frames(ds, parts["val"])
+    if args.method == "dante":
+        from .baselines.dante import DanteDetector
+
+        if args.weighted:
+            raise CliError("--weighted is the paper model's data-imbalance experiment; DANTE has no such option")
+        kw = {"seed": args.seed} | ({"max_epochs": args.epochs} if args.epochs else {})
+        det = DanteDetector(**kw).fit(train, val)
+        det.T = args.tune_T
+        det.save(args.out)
+        h = det.history
+        print(f"trained DANTE on {h['train_pairs']} pairs ({len(train)} frames, mirrored) in {h['seconds']:.0f} s "
+              f"(epoch {h['best_epoch']} of {h['epochs']} kept, by validation {h['select']}); validation F1 "
+              f"after tuning for each T: {h['val_f1_tuned']['2/3']:.3f} (T=2/3), {h['val_f1_tuned']['1']:.3f} "
+              f"(T=1); predictions use T={args.tune_T}'s; wrote {args.out}")
+        return
+    from .augment import FLIPS
+    from .train import TrainConfig, fit
+
     cfg = TrainConfig(seed=args.seed, weighted=args.weighted, tune_T=args.tune_T,
                       D=ds.stride if ds.stride else 0.7)
     if args.epochs:
         cfg.epochs = args.epochs
-    train = [f for sl in parts["train"] for f in ds.frames[sl]]
-    val = ds.frames[parts["val"]]
     det = fit(train, val, ds.extent, dataset_room_image(ds, train), cfg, source=ds.name)
     det.save(args.out)
     h = det.history
@@ -141,11 +157,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--compact", action="store_true", help="one line of JSON")
     s.set_defaults(func=cmd_score)
 
-    t = sub.add_parser("train", help="train the paper's o-space heatmap model")
+    t = sub.add_parser("train", help="train the paper's o-space heatmap model, or DANTE")
+    t.add_argument("--method", choices=["paper", "dante"], default="paper",
+                   help="paper: the o-space heatmap network (default); dante: the DANTE pair network")
     t.add_argument("--data", action="append", required=True, help="dataset name or folder (repeatable)")
-    t.add_argument("--split", default="seq80", help="seq80 (the paper's 80/10/10) or cv5-fold<k>")
+    t.add_argument("--split", default="seq80", help="seq80 (the paper's 80/10/10), cv5-fold<k> (ours) or "
+                                                   "cv5-dante-fold<k> (DANTE's: validation around the test block)")
     t.add_argument("--out", required=True, help="checkpoint file to write")
-    t.add_argument("--weighted", action="store_true", help="weight multi-group frames up (data-imbalance experiment)")
+    t.add_argument("--weighted", action="store_true", help="paper: weight multi-group frames up (data-imbalance experiment)")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--tune-T", default="2/3", choices=["2/3", "1"], help="tune decoding for F1 at this T")
     t.add_argument("--epochs", type=int, default=None, help="maximum epochs (default: the library's)")
