@@ -11,12 +11,14 @@ import pytest
 
 import ospace_lib
 from ospace_lib import Detection, Detector
+from ospace_lib.baselines.dante import DanteDetector
 from ospace_lib.baselines.gcff import GCFF
 from ospace_lib.datasets import seq_split
 from ospace_lib.train import TrainConfig, fit
 
 #: name -> (floor may move, floor may turn): what each detector promises
-INVARIANCE = {"gcff": (True, True), "affinity": (True, True), "anyroom": (True, False), "paper": (False, False)}
+INVARIANCE = {"gcff": (True, True), "affinity": (True, True), "anyroom": (True, False), "paper": (False, False),
+              "dante": (True, True)}
 
 
 @pytest.fixture(scope="module")
@@ -24,8 +26,12 @@ def detectors(cocktail):
     s = seq_split(len(cocktail))
     paper = fit(cocktail.frames[s["train"]][::8], cocktail.frames[s["val"]], cocktail.extent, None,
                 TrainConfig(epochs=2, patience=2, seed=0, flips=False), progress=False)
+    # DANTE, small and briefly trained: pair-centred coordinates, so moving and turning the
+    # floor change its inputs by float rounding only
+    dante = DanteDetector(dyad_filters=(16,), context_filters=(32,), dense_units=(64,), max_epochs=3,
+                          seed=0).fit(cocktail.frames[s["train"]][::4], cocktail.frames[s["val"]])
     return {"gcff": GCFF(stride=0.7, mdl=3.0), "affinity": ospace_lib.pretrained("affinity"),
-            "anyroom": ospace_lib.pretrained("anyroom"), "paper": paper}
+            "anyroom": ospace_lib.pretrained("anyroom"), "paper": paper, "dante": dante}
 
 
 @pytest.fixture(params=sorted(INVARIANCE))

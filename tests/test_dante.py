@@ -1,0 +1,323 @@
+"""DANTE (ospace_lib.baselines.dante) on real data: its coordinates, dominant sets, a short
+training run, checkpoints (round trip and hostile files), bad input, and DANTE's folds.
+
+The detectors here are small and trained for a few epochs: the file stays well under 30 s.
+"""
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+import ospace_lib
+from ospace_lib.baselines import dante as D
+from ospace_lib.baselines.dante import DanteDetector, dominant_sets, groups_from_sets, mirror, pair_features
+from ospace_lib.checkpoint import CheckpointError, read_checkpoint, write_checkpoint
+from ospace_lib.datasets import seq_split
+from ospace_lib.experiments.splits import dante_folds, part_frames, split_parts
+from ospace_lib.metrics import score_both
+
+SMALL = dict(dyad_filters=(16,), context_filters=(32,), dense_units=(64,))
+
+
+def _turn(xy, yaw, a, shift=(0.0, 0.0)):
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    return xy @ R.T + shift, yaw + a
+
+
+@pytest.fixture(scope="module")
+def parts(cocktail):
+    s = seq_split(len(cocktail))
+    return cocktail.frames[s["train"]][::3], cocktail.frames[s["val"]]
+
+
+@pytest.fixture(scope="module")
+def trained(parts):
+    train, val = parts
+    return DanteDetector(**SMALL, max_epochs=6, seed=0).fit(train, val)
+
+
+# ------------------------------------------------------------------ pair-centred coordinates
+def test_pair_centred_coordinates_of_two_people_facing_each_other():
+    dyad, ctx, i, j = pair_features([[0.0, 0.0], [2.0, 0.0]], [0.0, np.pi])
+    assert (i.tolist(), j.tolist()) == ([0, 1], [1, 0]) and ctx.shape == (2, 0, 4)
+    # pair (0, 1): the x axis runs from person 1 to person 0, so 0 sits at x = +1 facing -x
+    np.testing.assert_allclose(dyad[0], [[1, 0, -1, 0], [-1, 0, 1, 0]], atol=1e-12)
+    np.testing.assert_allclose(dyad[1], dyad[0], atol=1e-12)       # the same scene seen from (1, 0)
+
+
+def test_pair_features_ignore_moving_and_turning_the_floor(cocktail, load_named):
+    frames = list(cocktail.frames[::40]) + list(load_named("dsutils/CocktailParty").frames[::80])
+    for f in frames:
+        base = pair_features(f.xy, f.yaw)
+        for a, shift in ((0.9, (31.0, -12.5)), (-2.7, (0.0, 0.0)), (np.pi, (-4.0, 100.0))):
+            xy, yaw = _turn(f.xy, f.yaw, a, shift)
+            moved = pair_features(xy, yaw)
+            for b, m in zip(base, moved):
+                np.testing.assert_allclose(m, b, atol=1e-9)
+        # a flip of the room is the mirror across each pair's axis, as fit's augmentation assumes
+        flipped = pair_features(f.xy * [-1, 1] + [5.0, 0.0], np.pi - f.yaw)
+        np.testing.assert_allclose(flipped[0], mirror(base[0]), atol=1e-9)
+        np.testing.assert_allclose(flipped[1], mirror(base[1]), atol=1e-9)
+
+
+def test_context_holds_everyone_else_in_order(cocktail):
+    f = cocktail.frames[10]
+    P = f.n_people
+    dyad, ctx, i, j = pair_features(f.xy, f.yaw)
+    assert dyad.shape == (P * (P - 1), 2, 4) and ctx.shape == (P * (P - 1), P - 2, 4)
+    for r in range(len(i)):
+        # written out: turn the floor by -phi about the midpoint, phi the direction from j to i
+        phi = np.arctan2(*(f.xy[i[r]] - f.xy[j[r]])[::-1])
+        xy, yaw = _turn(f.xy - (f.xy[i[r]] + f.xy[j[r]]) / 2, f.yaw, -phi)
+        want = np.c_[xy, np.cos(yaw), np.sin(yaw)]
+        others = [k for k in range(P) if k not in (i[r], j[r])]
+        np.testing.assert_allclose(dyad[r], want[[i[r], j[r]]], atol=1e-9)
+        np.testing.assert_allclose(ctx[r], want[others], atol=1e-9)
+
+
+# ------------------------------------------------------------------------- dominant sets
+def test_dominant_sets_of_a_hand_made_matrix():
+    A = np.full((6, 6), 0.05)
+    A[np.ix_([0, 2, 4], [0, 2, 4])] = 0.9
+    A[1, 3] = A[3, 1] = 0.8
+    A[0, 5] = A[5, 0] = 0.3          # 5 likes 0 a little: not enough to join
+    np.fill_diagonal(A, 0.0)
+    sets = dominant_sets(A)
+    assert [m for m, _ in sets][:2] == [(0, 2, 4), (1, 3)]
+    assert sets[0][1] == pytest.approx(0.9) and sets[1][1] == pytest.approx(0.8)
+    assert all(5 not in m or c < 0.3 for m, c in sets)
+    assert groups_from_sets(sets, 0.5) == [[0, 2, 4], [1, 3]]
+    assert groups_from_sets(sets, 0.85) == [[0, 2, 4]]
+    assert groups_from_sets(sets, 0.0) == [list(m) for m, _ in sets]    # the reference's rule: every set
+    # nobody likes anybody: nobody is grouped; two people: one set
+    assert dominant_sets(np.zeros((4, 4))) == []
+    assert dominant_sets(np.array([[0, 0.7], [0.7, 0]])) == [((0, 1), pytest.approx(0.7))]
+    assert dominant_sets(np.zeros((1, 1))) == [] and dominant_sets(np.zeros((0, 0))) == []
+
+
+def test_dominant_sets_refuse_bad_matrices():
+    with pytest.raises(ValueError, match="square"):
+        dominant_sets(np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="symmetric"):
+        dominant_sets(np.array([[0, 0.9], [0.1, 0]]))
+    with pytest.raises(ValueError, match="finite"):
+        dominant_sets(np.array([[0, np.nan], [np.nan, 0]]))
+
+
+def test_batched_dominant_sets_are_the_one_at_a_time_ones(rng):
+    sizes = [2, 3, 6, 6, 5, 6, 1, 0, 4]
+    probs = [rng.beta(0.5, 0.5, P * (P - 1)) for P in sizes]
+    batched = D._frame_sets(sizes, probs, D.DS_TOL, D.DS_MAX_ITER, D.DS_SUPPORT)
+    for P, p, b in zip(sizes, probs, batched):
+        assert b == (dominant_sets(D._affinity_matrix(P, p)) if P >= 2 else [])
+
+
+# ------------------------------------------------------------------------------ training
+def test_a_short_training_run_beats_chance(trained, parts):
+    _, val = parts
+    h = trained.history
+    assert h["epochs"] == 6 and 1 <= h["best_epoch"] <= 6 and h["select"] == "f1"
+    assert h["train_loss"][-1] < h["train_loss"][0]
+    # pair level: same-group pairs score higher than the others (chance: AUC 0.5)
+    p = np.concatenate([trained._pair_probabilities(f.xy, f.yaw) for f in val])
+    y = np.concatenate([D.pair_targets(f) for f in val])
+    pos, neg = p[y == 1], p[y == 0]
+    auc = (pos[:, None] > neg[None, :]).mean() + 0.5 * (pos[:, None] == neg[None, :]).mean()
+    assert auc > 0.75
+    # frame level: better than random affinities through the same dominant sets and tuning
+    truth = [f.groups for f in val]
+    mine = score_both(truth, trained.predict_frames(val, T="2/3"))["T=2/3"].f1
+    rng = np.random.default_rng(0)
+    sets = D._frame_sets([f.n_people for f in val], [rng.uniform(size=f.n_people * (f.n_people - 1)) for f in val],
+                         D.DS_TOL, D.DS_MAX_ITER, D.DS_SUPPORT)
+    chance = max(D.DanteDetector._table(val, truth, sets)["2/3"].values())
+    assert mine > chance + 0.2, (mine, chance)
+    assert h["val_f1_tuned"]["2/3"] == pytest.approx(mine, abs=1e-4)
+
+
+def test_the_fast_table_scores_as_score_both(trained, parts):
+    _, val = parts
+    truth = [f.groups for f in val]
+    sets = trained.frame_sets(val)
+    table = D.DanteDetector._table(val, truth, sets)
+    for thr in (0.0, 0.35, 0.8):
+        det = [ospace_lib.groups.labels_to_groups(f.ids, D._labels(f.n_people, groups_from_sets(s, thr)))
+               for f, s in zip(val, sets)]
+        sc = score_both(truth, det)
+        for T in ("2/3", "1"):
+            assert table[T][thr] == pytest.approx(sc[f"T={T}"].f1, abs=1e-12)
+
+
+def test_training_is_seeded_and_deterministic(parts):
+    train, val = parts
+    a = DanteDetector(**SMALL, max_epochs=2, seed=3).fit(train[::3], val[::4])
+    b = DanteDetector(**SMALL, max_epochs=2, seed=3).fit(train[::3], val[::4])
+    c = DanteDetector(**SMALL, max_epochs=2, seed=4).fit(train[::3], val[::4])
+    sa, sb, sc = (d.net_.state_dict() for d in (a, b, c))
+    assert all(np.array_equal(sa[k].numpy(), sb[k].numpy()) for k in sa)
+    assert not all(np.array_equal(sa[k].numpy(), sc[k].numpy()) for k in sa)
+    assert a.history["train_loss"] == b.history["train_loss"]
+
+
+def test_predict_gives_the_affinity_matrix(trained, cocktail):
+    f = cocktail.frames[300]
+    d = trained.predict(f.xy, f.yaw)
+    A = d.extras["affinity"]
+    assert A.shape == (f.n_people,) * 2 and np.allclose(A, A.T) and np.allclose(np.diag(A), 1)
+    assert np.all((A >= 0) & (A <= 1))
+    np.testing.assert_allclose(A, trained.affinity(f.xy, f.yaw))
+    assert d.groups == groups_from_sets(d.extras["dominant_sets"], trained.thresholds_[trained.T])
+
+
+# ---------------------------------------------------------------------------- checkpoints
+def test_checkpoint_round_trip_gives_the_same_groups(trained, cocktail, tmp_path):
+    path = trained.save(tmp_path / "dante.npz")
+    again = ospace_lib.load(path)
+    assert isinstance(again, DanteDetector) and again.get_params() == trained.get_params()
+    assert again.thresholds_ == trained.thresholds_ and again.history == trained.history
+    frames = cocktail.frames[200:260]
+    for T in ("2/3", "1"):
+        assert again.predict_frames(frames, T=T) == trained.predict_frames(frames, T=T)
+    f = frames[5]
+    np.testing.assert_array_equal(again.affinity(f.xy, f.yaw), trained.affinity(f.xy, f.yaw))
+    assert DanteDetector.load(path).save(tmp_path / "twice.npz").read_bytes() == path.read_bytes()
+
+
+def _rewrite(src, dst, manifest_change=None, array_change=None):
+    m, arrays = read_checkpoint(src, "ospace-dante")
+    m = {k: v for k, v in m.items() if k not in ("format", "format_version", "kind", "arrays")}
+    if manifest_change:
+        manifest_change(m)
+    if array_change:
+        array_change(arrays)
+    return write_checkpoint(dst, "ospace-dante", m, arrays)
+
+
+def _set(d, key, value):
+    d[key] = value
+
+
+HOSTILE = [
+    ("params", lambda m: m["params"].update(dense_units=[32]), None, "do not match its parameters|float32"),
+    ("params", lambda m: m["params"].update(evil="__import__('os')"), None, "bad detector parameters"),
+    ("params", lambda m: m["params"].update(dropout=2.0), None, "bad detector parameters"),
+    ("params", lambda m: _set(m, "params", [1, 2]), None, "params must be a mapping"),
+    ("thresholds", lambda m: _set(m, "thresholds", {"2/3": 0.5, "1": 7}), None, "thresholds"),
+    ("thresholds", lambda m: _set(m, "thresholds", {"2/3": 0.5}), None, "thresholds"),
+    ("features", lambda m: _set(m, "features", ["x", "y"]), None, "person features"),
+    ("missing", lambda m: m.pop("state"), None, "lacks"),
+    ("extra array", None, lambda a: a.update({"net.extra": np.zeros(3, np.float32)}), "extra"),
+    ("missing array", None, lambda a: a.pop("net.out.weight"), "missing"),
+    ("shape", None, lambda a: a.update({"net.out.weight": np.zeros((1, 3), np.float32)}), "float32"),
+    ("dtype", None, lambda a: a.update({"net.out.bias": a["net.out.bias"].astype(np.float64)}), "float32"),
+    ("nan", None, lambda a: a["net.out.weight"].__setitem__((0, 0), np.nan), "not finite"),
+    ("variance", None, lambda a: a["net.dyad.2.running_var"].__setitem__(0, -1.0), "positive"),
+]
+
+
+@pytest.mark.parametrize("what,mchange,achange,message", HOSTILE, ids=[h[0] for h in HOSTILE])
+def test_hostile_or_inconsistent_checkpoints_are_refused(trained, tmp_path, what, mchange, achange, message):
+    good = trained.save(tmp_path / "good.npz")
+    bad = _rewrite(good, tmp_path / "bad.npz", mchange, achange)
+    with pytest.raises(CheckpointError, match=message):
+        ospace_lib.load(bad)
+
+
+def test_files_that_are_not_dante_checkpoints_are_refused(trained, tmp_path):
+    import pickle
+
+    p = tmp_path / "pickle.npz"
+    p.write_bytes(pickle.dumps({"a": 1}))
+    with pytest.raises(CheckpointError):
+        ospace_lib.load(p)
+    good = trained.save(tmp_path / "good.npz")
+    z = tmp_path / "smuggled.npz"
+    with zipfile.ZipFile(good) as src, zipfile.ZipFile(z, "w") as dst:
+        for n in src.namelist():
+            dst.writestr(n, src.read(n))
+        dst.writestr("payload.pkl", pickle.dumps(print))
+    with pytest.raises(CheckpointError, match="differ from the manifest"):
+        ospace_lib.load(z)
+    other = write_checkpoint(tmp_path / "affinity.npz", "ospace-affinity", {}, {})
+    with pytest.raises(CheckpointError, match="not 'ospace-dante'"):
+        DanteDetector.load(other)
+    with pytest.raises(RuntimeError, match="not fitted"):
+        DanteDetector().save(tmp_path / "nothing.npz")
+
+
+# ------------------------------------------------------------------------------ bad input
+@pytest.mark.parametrize("xy,yaw,message", [
+    (np.array([[0.0, np.nan], [1.0, 1.0]]), np.zeros(2), "finite"),
+    (np.zeros((3, 2)), np.zeros(2), "3 positions but 2 orientations"),
+    (np.zeros((2, 3)), np.zeros(2), r"shape \(P, 2\)"),
+    ([["a", "b"]], [0.0], "must be numbers"),
+])
+def test_bad_input_gives_the_contracts_errors(trained, xy, yaw, message):
+    with pytest.raises(ValueError, match=message):
+        trained.predict(xy, yaw)
+    with pytest.raises(ValueError, match=message):
+        trained.affinity(xy, yaw)
+    with pytest.raises(ValueError, match=message):
+        pair_features(xy, yaw)
+
+
+def test_bad_arguments_are_refused(trained, cocktail):
+    with pytest.raises(RuntimeError, match="not fitted"):
+        DanteDetector().predict([[0, 0], [1, 0]], [0, 3])
+    for kw in ({"dyad_filters": ()}, {"dense_units": (0,)}, {"context_filters": "abc"}, {"dropout": 1.0},
+               {"lr": 0}, {"batch_size": 1}, {"l2": float("nan")}):
+        with pytest.raises(ValueError):
+            DanteDetector(**kw)
+    with pytest.raises(ValueError, match="select"):
+        DanteDetector().fit(cocktail.frames[:10], cocktail.frames[10:12], select="test")
+    with pytest.raises(ValueError, match="no annotated groups"):
+        DanteDetector().fit([cocktail.frames[0].replace(groups=None)])
+    with pytest.raises(ValueError, match="T must be"):
+        trained.predict([[0, 0], [1, 0]], [0, 3], T="1/2")
+    one = trained.predict([[1.0, 2.0]], [0.3])
+    assert one.groups == [] and one.extras["affinity"].shape == (1, 1)
+
+
+# ---------------------------------------------------------------------------- DANTE's folds
+def test_dantes_folds_sandwich_the_test_block():
+    folds = dante_folds(320)
+    ref = [((0, 64), [(64, 128)]), ((64, 128), [(32, 64), (128, 160)]), ((128, 192), [(96, 128), (192, 224)]),
+           ((192, 256), [(160, 192), (256, 288)]), ((256, 320), [(192, 256)])]
+    for f, (test, val) in zip(folds, ref):
+        assert (f["test"].start, f["test"].stop) == test
+        assert [(s.start, s.stop) for s in f["val"]] == val
+        covered = sorted(i for part in [f["test"], *f["val"], *f["train"]] for i in range(320)[part])
+        assert covered == list(range(320)) and sum(len(range(320)[s]) for s in f["train"]) == 192
+    for n in (10, 37, 321):
+        for k in range(1, 6):
+            p = split_parts(n, f"cv5-dante-fold{k}")
+            idx = sorted(i for part in [p["test"], *p["val"], *p["train"]] for i in range(n)[part])
+            assert idx == list(range(n))
+    assert split_parts(320, "cv5-dante-fold3") == {"test": folds[2]["test"], "val": folds[2]["val"],
+                                                   "train": folds[2]["train"]}
+    with pytest.raises(ValueError, match="fold 6 of 5"):
+        split_parts(320, "cv5-dante-fold6")
+    with pytest.raises(ValueError, match="unknown split"):
+        split_parts(320, "cv5-dante")
+    assert len(part_frames(list(range(320)), folds[1]["val"])) == 64
+
+
+# --------------------------------------------------------------------------- command line
+def test_train_and_predict_from_the_command_line(tmp_path, cocktail):
+    from ospace_lib.cli import main
+
+    ckpt = tmp_path / "dante.npz"
+    assert main(["train", "--method", "dante", "--data", "CocktailParty", "--split", "cv5-dante-fold2",
+                 "--epochs", "1", "--tune-T", "1", "--out", str(ckpt)]) == 0
+    det = ospace_lib.load(ckpt)
+    assert isinstance(det, DanteDetector) and det.T == "1" and det.history["epochs"] == 1
+    assert det.history["train_frames"] == 192 and det.history["val_frames"] == 64
+    pred = tmp_path / "pred.jsonl"
+    assert main(["predict", "--method", "model", "--model", str(ckpt), "--data", "CocktailParty",
+                 "--out", str(pred)]) == 0
+    lines = [json.loads(x) for x in pred.read_text().splitlines()]
+    assert len(lines) == len(cocktail)
+    assert main(["train", "--method", "dante", "--weighted", "--data", "CocktailParty", "--out",
+                 str(tmp_path / "x.npz")]) == 2
