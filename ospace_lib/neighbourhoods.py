@@ -23,6 +23,8 @@ says how (see :class:`~ospace_lib.baselines.gcff.GCFF` and
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .detection import Detection, Detector
@@ -54,7 +56,7 @@ def close_pairs(points, reach: float) -> tuple[np.ndarray, np.ndarray, np.ndarra
         e = np.zeros(0, dtype=np.int64)
         return e, e.copy(), np.zeros(0)
     if len(points) <= _BRUTE_FORCE:  # every pair: cheaper than a tree for a few dozen points
-        i, j = np.triu_indices(len(points), 1)
+        i, j = triu_pairs(len(points))
         dist = np.linalg.norm(points[j] - points[i], axis=1)
         keep = dist < reach
         return i[keep], j[keep], dist[keep]
@@ -68,6 +70,19 @@ def close_pairs(points, reach: float) -> tuple[np.ndarray, np.ndarray, np.ndarra
     dist = np.linalg.norm(points[j] - points[i], axis=1)
     keep = dist < reach
     return i[keep], j[keep], dist[keep]
+
+
+@functools.lru_cache(maxsize=256)
+def _triu(n: int):
+    i, j = np.triu_indices(n, 1)
+    i.flags.writeable = False
+    j.flags.writeable = False
+    return i, j
+
+
+def triu_pairs(n: int):
+    """``numpy.triu_indices(n, 1)``, built once per ``n`` (read-only arrays)."""
+    return _triu(int(n))
 
 
 def components(n: int, i, j) -> np.ndarray:

@@ -106,9 +106,10 @@ _MAX_CYCLES = 1000
 #: ``REACH_FACTOR * sqrt(mdl)`` share one (see "Neighbourhoods" in the module docstring).
 REACH_FACTOR = 1.5
 #: Up to this many people a frame that is one neighbourhood runs :meth:`GCFF._segment`'s
-#: whole-frame code (fewer numpy calls); larger ones run the lockstep code, which only
-#: tests visibility among the people near each label (the same numbers).
-_SMALL_FRAME = 16
+#: whole-frame code; larger ones run the lockstep code, which only tests visibility
+#: among the people near each label (the same numbers) and solves all the settings of
+#: a call at once (so it is the faster even for a handful of people: 0, always).
+_SMALL_FRAME = 0
 #: Problems larger than this find the people near a label by bisection (see :func:`_expand`).
 _SCAN_ALL = 24
 

@@ -33,7 +33,7 @@ from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..validation import check_positions
 from ..groups import labels_to_groups
 from ..metrics import score_both
-from ..neighbourhoods import close_pairs, components
+from ..neighbourhoods import close_pairs, components, triu_pairs
 
 __all__ = ["pair_features", "pair_targets", "average_link", "AffinityDetector", "FeatureCache", "FEATURES",
            "GCFF_GRID", "CHECKPOINT_KIND"]
@@ -586,7 +586,7 @@ class AffinityDetector(Detector):
             for g in np.split(order, cut):
                 if len(g) > 1:
                     g = np.sort(g)
-                    a, b = np.triu_indices(len(g), 1)
+                    a, b = triu_pairs(len(g))
                     keys.append(g[a] * P + g[b])
         key = np.unique(np.concatenate(keys))
         i, j = key // P, key % P
@@ -619,7 +619,7 @@ class AffinityDetector(Detector):
                 nxt += 1
                 continue
             m = np.sort(m)
-            a, b = np.triu_indices(len(m), 1)
+            a, b = triu_pairs(len(m))
             gi, gj = m[a], m[b]
             want = gi * P + gj
             at = np.minimum(np.searchsorted(key, want), len(key) - 1)
