@@ -1,0 +1,164 @@
+"""The workbook as a course: every lesson 02-08 has exercises, ``make student`` writes the
+release, and each check cell passes on its solution and FAILS on the release's stub (a check
+that cannot fail is a bug of the course, caught here).
+
+Each exercise runs as a student's kernel would run it, without the rest of the lesson: the
+notebook's first code cell (its imports and data), then the solution cells of the notebook's
+exercises up to this one, then the check cell, in a fresh namespace, from ``notebooks/``.
+"""
+
+import contextlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import require_dataset
+from ospace_lib.course import BEGIN, END, STUB, CourseError, exercises, release, release_notebook, stub_source
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = ROOT / "notebooks"
+LESSONS = ["02_room_mapping", "03_people_features", "04_ospace_heatmaps", "05_augmentation",
+           "06_model_and_training", "07_decoding_groups", "08_data_imbalance"]
+ALL = [(lesson, ex.grade_id) for lesson in LESSONS for ex in exercises(NOTEBOOKS / f"{lesson}.ipynb")]
+
+
+def _nb(lesson):
+    return json.loads((NOTEBOOKS / f"{lesson}.ipynb").read_text())
+
+
+@contextlib.contextmanager
+def _in_notebooks():
+    old = os.getcwd()
+    os.chdir(NOTEBOOKS)
+    try:
+        yield
+    finally:
+        os.chdir(old)
+
+
+def _setup_source(nb) -> str:
+    first = next(c for c in nb["cells"] if c["cell_type"] == "code")
+    return "".join(line for line in "".join(first["source"]).splitlines(keepends=True) if not line.startswith("%"))
+
+
+_SETUP = {}
+
+
+def _setup(lesson) -> dict:
+    """The namespace after the notebook's first code cell (run once per notebook)."""
+    if lesson not in _SETUP:
+        ns = {"__name__": "__main__"}
+        with _in_notebooks(), contextlib.redirect_stdout(open(os.devnull, "w")):
+            exec(compile(_setup_source(_nb(lesson)), f"{lesson} setup", "exec"), ns)
+        _SETUP[lesson] = ns
+    return dict(_SETUP[lesson])
+
+
+def _run(lesson, grade_id, released: bool):
+    """Run exercise ``grade_id`` (solutions or stubs up to it, then its check); returns the
+    exception the check raised, or None."""
+    ns = _setup(lesson)
+    with _in_notebooks(), contextlib.redirect_stdout(open(os.devnull, "w")):
+        for ex in exercises(NOTEBOOKS / f"{lesson}.ipynb"):
+            exec(compile(ex.stub if released else ex.solution, f"{lesson} {ex.grade_id}", "exec"), ns)
+            if ex.grade_id == grade_id:
+                try:
+                    exec(compile(ex.released_check if released else ex.check, f"{lesson} {ex.grade_id}-check", "exec"), ns)
+                except Exception as e:           # noqa: BLE001 - the check's verdict
+                    return e
+                return None
+    raise AssertionError(f"{lesson} has no exercise {grade_id}")
+
+
+def test_every_lesson_has_two_or_three_exercises():
+    per = {lesson: [g for l, g in ALL if l == lesson] for lesson in LESSONS}
+    for lesson, ids in per.items():
+        assert 2 <= len(ids) <= 3, (lesson, ids)
+        assert all(g.startswith("ex" + lesson[:2] + "-") for g in ids), (lesson, ids)
+    # the exercises the course promises
+    must = {"03_people_features": "ex03-yaw-bucket", "04_ospace_heatmaps": "ex04-centres",
+            "05_augmentation": "ex05-flip-heatmap", "07_decoding_groups": "ex07-nms", "08_data_imbalance": "ex08-weights"}
+    for lesson, gid in must.items():
+        assert gid in per[lesson], (lesson, gid)
+    assert "ex07-assign" in per["07_decoding_groups"]
+
+
+def test_every_check_asserts_and_compares_with_the_library():
+    for lesson in LESSONS:
+        for ex in exercises(NOTEBOOKS / f"{lesson}.ipynb"):
+            assert "assert " in ex.check, (lesson, ex.grade_id)
+            assert "from ospace_lib" in ex.check or "import ospace_lib" in ex.check, (lesson, ex.grade_id)
+            assert "NBVAL_IGNORE_OUTPUT" not in ex.check, (lesson, ex.grade_id)
+
+
+@pytest.mark.parametrize("lesson, grade_id", ALL, ids=[g for _, g in ALL])
+def test_check_passes_on_the_solution_and_fails_on_the_stub(lesson, grade_id):
+    for name in ("CocktailParty", "CoffeeBreak/Seq1", "SALSA"):
+        require_dataset(name)
+    err = _run(lesson, grade_id, released=False)
+    assert err is None, f"{lesson} {grade_id}: the check fails on the teacher's solution: {type(err).__name__}: {err}"
+    err = _run(lesson, grade_id, released=True)
+    assert err is not None, f"{lesson} {grade_id}: the check passes on the stub, so it cannot tell right from wrong"
+    assert isinstance(err, (AssertionError, NotImplementedError)), \
+        f"{lesson} {grade_id}: on the stub the check should fail on an assert or the stub's NotImplementedError, not {err!r}"
+
+
+def test_make_student_writes_a_release_without_solutions(tmp_path):
+    out = tmp_path / "student"
+    before = {p.name: p.read_bytes() for p in NOTEBOOKS.glob("*.ipynb")}
+    r = subprocess.run([sys.executable, "-m", "ospace_lib.course", str(NOTEBOOKS), str(out)],
+                       capture_output=True, text=True, check=True)
+    assert f"{len(ALL)} exercises" in r.stdout
+    assert {p.name: p.read_bytes() for p in NOTEBOOKS.glob("*.ipynb")} == before, "the release changed the sources"
+    assert sorted(p.name for p in out.glob("*.ipynb")) == sorted(before)
+    for p in sorted(out.glob("*.ipynb")):
+        text = p.read_text()
+        assert BEGIN not in text and END not in text, p.name
+        nb = json.loads(text)
+        src = _nb(p.stem)
+        assert len(nb["cells"]) == len(src["cells"])
+        for c, s in zip(nb["cells"], src["cells"]):
+            assert c["cell_type"] == s["cell_type"] and c["metadata"] == s["metadata"]
+            if c["cell_type"] == "code":
+                assert c["outputs"] == [] and c["execution_count"] is None, p.name
+                if BEGIN not in "".join(s["source"]):
+                    assert c["source"] == s["source"] or "".join(c["source"]) == "".join(s["source"])
+    for lesson, gid in ALL:
+        ex = next(e for e in exercises(NOTEBOOKS / f"{lesson}.ipynb") if e.grade_id == gid)
+        rel = json.loads((out / f"{lesson}.ipynb").read_text())["cells"][ex.solution_index]
+        assert "".join(rel["source"]) == ex.stub and "raise NotImplementedError()" in ex.stub, (lesson, gid)
+
+
+def test_stub_keeps_the_signature_and_indentation():
+    src = 'def f(x):\n    """doc"""\n    ### BEGIN SOLUTION\n    return x + 1\n    ### END SOLUTION\n\nprint(f)\n'
+    assert stub_source(src) == f'def f(x):\n    """doc"""\n    {STUB[0]}\n    {STUB[1]}\n\nprint(f)\n'
+    hidden = "assert a\n### BEGIN HIDDEN TESTS\nassert b\n### END HIDDEN TESTS\nprint('ok')"
+    assert stub_source(hidden) == "assert a\nprint('ok')"
+    for bad in ("### BEGIN SOLUTION\nx = 1\n", "x = 1\n### END SOLUTION\n",
+                "### BEGIN SOLUTION\n### BEGIN SOLUTION\n### END SOLUTION\n"):
+        with pytest.raises(CourseError):
+            stub_source(bad)
+
+
+def test_malformed_exercises_are_refused():
+    def cell(src, **meta):
+        return {"cell_type": "code", "metadata": {"nbgrader": meta} if meta else {}, "source": src, "outputs": [],
+                "execution_count": None}
+
+    sol = cell("def f():\n    ### BEGIN SOLUTION\n    return 1\n    ### END SOLUTION\n", solution=True, grade_id="ex-a")
+    chk = cell("assert f() == 1\n", grade=True, grade_id="ex-a-check")
+    assert [e.grade_id for e in exercises({"cells": [sol, chk]})] == ["ex-a"]
+    with pytest.raises(CourseError, match="not followed by its check"):
+        exercises({"cells": [sol]})
+    with pytest.raises(CourseError, match="does not follow its solution"):
+        exercises({"cells": [chk]})
+    with pytest.raises(CourseError, match="no '### BEGIN SOLUTION'"):
+        exercises({"cells": [cell("x = 1\n", solution=True, grade_id="ex-a"), chk]})
+    rel = release_notebook({"cells": [sol, chk], "metadata": {}})
+    assert "raise NotImplementedError()" in "".join(rel["cells"][0]["source"])
+    with pytest.raises(CourseError, match="overwrite"):
+        release(NOTEBOOKS, NOTEBOOKS)
