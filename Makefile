@@ -21,7 +21,7 @@ export PYTHONHASHSEED := 0
 export MPLBACKEND := Agg
 export OMP_NUM_THREADS ?= 2
 
-.PHONY: env lock reproduce test test-lib test-notebooks lab bench clean
+.PHONY: env lock reproduce test test-lib test-notebooks chromium lab student book bench clean
 
 env: $(STAMP)
 
@@ -59,17 +59,37 @@ reproduce: $(STAMP)
 
 test: test-lib test-notebooks
 
-test-lib: $(STAMP)
-	$(PY) -m pytest tests/
+test-lib: $(STAMP) chromium
+	$(PY) -m pytest -rs tests/
 
 test-notebooks: $(STAMP)
 	$(PY) -m pytest --nbval --nbval-current-env notebooks/
 
+# headless Chromium for the browser half of tests/test_book.py: Debian's package, installed when
+# it is missing and this is root with apt-get (a few minutes the first time, nothing after);
+# anywhere else, or with NO_CHROMIUM=1, those tests skip and say why.
+chromium:
+	@if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then :; \
+	elif [ "$(NO_CHROMIUM)" != 1 ] && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  echo "installing Debian's chromium for tests/test_book.py"; \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } \
+	    || echo "chromium could not be installed: tests/test_book.py will skip its browser checks"; \
+	else echo "no chromium here (not root with apt-get, or NO_CHROMIUM=1): tests/test_book.py will skip its browser checks"; fi
+
+# JupyterLab on the lessons; as root (a container, CI's machine) it needs --allow-root
 lab: $(STAMP)
-	$(VENV)/bin/jupyter lab notebooks/
+	$(VENV)/bin/jupyter lab $$([ "$$(id -u)" = 0 ] && echo --allow-root) notebooks/
+
+# the student release: every solution replaced by nbgrader's stub, outputs cleared (student/, git-ignored)
+student: $(STAMP)
+	$(PY) -m ospace_lib.course notebooks student
+
+# the course site from the notebooks' stored outputs (nothing is run): build/book/html/index.html
+book: $(STAMP)
+	$(PY) -m ospace_lib.course book build/book
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do $(PY) $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build student *.egg-info

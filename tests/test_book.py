@@ -1,0 +1,133 @@
+"""The course site (`make book`): built from the stored outputs, every lesson a page in
+pipeline order, with its figures and no error output; then opened in headless Chromium.
+
+The build needs only Sphinx and myst-nb (pinned). The browser part needs the system's
+``chromium`` (Debian's package; ``make test`` installs it when it can): without it those tests
+are skipped, saying why, and under CI too, since the site itself is still built and checked.
+"""
+
+import json
+import re
+import shutil
+import struct
+import subprocess
+import tempfile
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from ospace_lib.course import build_book
+
+ROOT = Path(__file__).resolve().parents[1]
+LESSONS = sorted(p.stem for p in (ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+
+# myst-parser 5.2 on Sphinx 9 warns of an API Sphinx 11 removes; not ours to fix
+pytestmark = pytest.mark.filterwarnings("ignore::PendingDeprecationWarning:myst_parser.*")
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    out = tmp_path_factory.mktemp("book")
+    return build_book(out).parent
+
+
+def _images_in(lesson) -> int:
+    nb = json.loads((ROOT / "notebooks" / f"{lesson}.ipynb").read_text())
+    return sum("image/png" in o.get("data", {}) for c in nb["cells"] if c["cell_type"] == "code"
+               for o in c.get("outputs", []))
+
+
+class _Page(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.imgs, self.links, self.classes, self.title = [], [], [], ""
+        self._in_title = False
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            self.imgs.append(a.get("src", ""))
+        if tag == "a" and a.get("href"):
+            self.links.append(a["href"])
+        self.classes += (a.get("class") or "").split()
+        self._in_title = tag == "title"
+
+    def handle_data(self, data):
+        if self._in_title:
+            self.title += data
+
+    def handle_endtag(self, tag):
+        self._in_title = False
+
+
+def _parse(path) -> _Page:
+    p = _Page()
+    p.feed(Path(path).read_text())
+    return p
+
+
+def test_every_lesson_is_a_page_in_pipeline_order(site):
+    index = _parse(site / "index.html")
+    lesson_links = [h for h in index.links if h.startswith("lessons/")]
+    order = list(dict.fromkeys(h.split("#")[0][len("lessons/"):-len(".html")] for h in lesson_links))
+    assert order == LESSONS, f"table of contents {order}, expected the lessons in order {LESSONS}"
+    for page in ("method.html", "course.html", "results/index.html"):
+        assert page in index.links, page
+
+
+def test_each_lesson_page_has_its_figures_and_no_error_output(site):
+    for lesson in LESSONS:
+        page = _parse(site / "lessons" / f"{lesson}.html")
+        imgs = [s for s in page.imgs if "_images/" in s]
+        assert len(imgs) == _images_in(lesson), f"{lesson}: {len(imgs)} figures on the page, {_images_in(lesson)} in the notebook"
+        for src in imgs:
+            assert (site / "lessons" / src).resolve().is_file(), f"{lesson}: missing figure {src}"
+        text = (site / "lessons" / f"{lesson}.html").read_text()
+        assert "Traceback (most recent call last)" not in text and "output stderr" not in text, lesson
+        assert not any(c in ("traceback", "stderr", "error") for c in page.classes), lesson
+
+
+def test_the_results_page_has_the_report_tables_and_figures(site):
+    text = (site / "results" / "index.html").read_text()
+    assert text.count("<table") >= 5, "the tables of reports/results.md"
+    assert "paper-weighted" in text
+    assert "The paper’s claims, checked" in text or "The paper's claims, checked" in text
+    page = _parse(site / "results" / "index.html")
+    figs = sorted(p.name for p in (ROOT / "reports" / "figures").glob("*.png"))
+    assert len([s for s in page.imgs if s.endswith(".png")]) == len(figs) > 0
+
+
+def _chromium(*args, timeout=120):
+    if not CHROMIUM:
+        pytest.skip("no chromium on this machine (Debian's `chromium` package): the site was built and checked, "
+                    "but not opened in a browser; `apt-get install -y chromium`, or `make test` as root, adds it")
+    with tempfile.TemporaryDirectory(prefix="ospace-chromium-") as profile:
+        cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+               "--no-first-run", f"--user-data-dir={profile}", *args]
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+
+
+def test_chromium_renders_every_lesson_with_its_figures(site):
+    for lesson in LESSONS:
+        url = (site / "lessons" / f"{lesson}.html").as_uri()
+        r = _chromium("--virtual-time-budget=5000", "--dump-dom", url)
+        assert r.returncode == 0, f"{lesson}: chromium failed: {r.stderr[-500:]}"
+        dom = r.stdout
+        title = re.search(r"<h1>(.*?)<a", dom, re.S)
+        assert title and lesson[:2] in title.group(1), f"{lesson}: no lesson title in the rendered page"
+        n = len(re.findall(r'<img [^>]*src="[^"]*_images/', dom))
+        assert n == _images_in(lesson), f"{lesson}: the browser shows {n} figures, the notebook has {_images_in(lesson)}"
+        assert "Traceback (most recent call last)" not in dom, lesson
+
+
+def test_chromium_screenshot_of_a_lesson_is_not_blank(site, tmp_path):
+    shot = tmp_path / "lesson04.png"
+    r = _chromium("--window-size=1200,1600", f"--screenshot={shot}", (site / "lessons" / "04_ospace_heatmaps.html").as_uri())
+    assert r.returncode == 0 and shot.is_file(), r.stderr[-500:]
+    data = shot.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    w, h = struct.unpack(">II", data[16:24])
+    assert (w, h) == (1200, 1600)
+    assert len(data) > 50_000, "a page with text and figures does not compress to a few kilobytes"
