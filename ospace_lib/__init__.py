@@ -10,13 +10,15 @@ rooms of any size, and learned pair affinities: the detector put forward).
 Every detector answers one contract (:mod:`~ospace_lib.detection`): ``predict(xy, yaw)``
 gives a :class:`Detection`, ``predict_frames(frames)`` each frame's groups, ``det.T``
 the match threshold its decisions are tuned for. :func:`pretrained` gives a committed
-detector, :func:`load` any checkpoint.
+detector, :func:`load` any checkpoint (every detector module registers its checkpoint kind;
+the package imports them all).
 """
 
 from .datasets import Dataset, DatasetError, Frame, find_dataset, load_dataset, seq_split, sequential_folds
 from .detection import Detection, Detector
 from .detector import GroupDetector
 from .beyond.affinity import AffinityDetector
+from .baselines.dante import DanteDetector
 from .baselines.gcff import GCFF
 from .metrics import f1_at, score_both, score_frames
 from .registry import WEIGHTS, load, pretrained
@@ -26,6 +28,6 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Dataset", "DatasetError", "Frame", "find_dataset", "load_dataset", "seq_split", "sequential_folds",
-    "f1_at", "score_both", "score_frames", "Detection", "Detector", "GroupDetector", "AffinityDetector", "GCFF",
+    "f1_at", "score_both", "score_frames", "Detection", "Detector", "GroupDetector", "AffinityDetector", "GCFF", "DanteDetector",
     "WEIGHTS", "load", "pretrained", "UnitsWarning",
 ]

@@ -19,10 +19,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .checkpoint import CheckpointError, load_any
-# DANTE is not imported by the package's __init__; importing it here registers its
-# checkpoint kind ("ospace-dante"), so load() reads DANTE checkpoints (it imports torch
-# only when a network is built)
-from .baselines import dante as _dante  # noqa: F401
 
 __all__ = ["Weights", "WEIGHTS", "PRETRAINED_DIR", "pretrained", "load"]
 
