@@ -21,24 +21,34 @@ INVARIANCE = {"gcff": (True, True), "affinity": (True, True), "anyroom": (True, 
               "dante": (True, True)}
 
 
-@pytest.fixture(scope="module")
-def detectors(cocktail):
+def _trained(name, cocktail):
     s = seq_split(len(cocktail))
-    paper = fit(cocktail.frames[s["train"]][::8], cocktail.frames[s["val"]], cocktail.extent, None,
-                TrainConfig(epochs=2, patience=2, seed=0, flips=False), progress=False)
+    if name == "paper":
+        return fit(cocktail.frames[s["train"]][::8], cocktail.frames[s["val"]], cocktail.extent, None,
+                   TrainConfig(epochs=2, patience=2, seed=0, flips=False), progress=False)
     # DANTE, small and briefly trained: pair-centred coordinates, so moving and turning the
     # floor change its inputs by float rounding only
-    dante = DanteDetector(dyad_filters=(16,), context_filters=(32,), dense_units=(64,), max_epochs=3,
-                          seed=0).fit(cocktail.frames[s["train"]][::4], cocktail.frames[s["val"]])
-    return {"gcff": GCFF(stride=0.7, mdl=3.0), "affinity": ospace_lib.pretrained("affinity"),
-            "anyroom": ospace_lib.pretrained("anyroom"), "paper": paper, "dante": dante}
+    return DanteDetector(dyad_filters=(16,), context_filters=(32,), dense_units=(64,), max_epochs=3,
+                         seed=0).fit(cocktail.frames[s["train"]][::4], cocktail.frames[s["val"]])
+
+
+@pytest.fixture(scope="module")
+def detectors():
+    """The detectors, built on first use: the committed ones and GCFF need no dataset, so the
+    checks that use no frames (bad input, empty frames) run everywhere."""
+    return {"gcff": lambda: GCFF(stride=0.7, mdl=3.0), "affinity": lambda: ospace_lib.pretrained("affinity"),
+            "anyroom": lambda: ospace_lib.pretrained("anyroom"), "built": {}}
 
 
 @pytest.fixture(params=sorted(INVARIANCE))
 def named(request, detectors):
-    det = detectors[request.param]
+    name, built = request.param, detectors["built"]
+    if name not in built:
+        built[name] = (_trained(name, request.getfixturevalue("cocktail")) if name in ("paper", "dante")
+                       else detectors[name]())
+    det = built[name]
     det.T = "2/3"
-    yield request.param, det
+    yield name, det
     det.T = "2/3"
 
 
@@ -51,24 +61,18 @@ def test_predict_returns_a_detection(named, cocktail):
     assert isinstance(det, Detector)
     for f in _frames(cocktail)[::5]:
         d = det.predict(f.xy, f.yaw)
-        assert isinstance(d, Detection)
-        assert d.labels.shape == (f.n_people,) and d.labels.dtype == np.int64
-        assert d.centres.shape == (len(d.groups), 2)
-        assert all(len(g) >= 2 and g == sorted(g) for g in d.groups)
-        assert [g[0] for g in d.groups] == sorted(g[0] for g in d.groups)
+        # a Detection checks its own consistency (labels, groups, centres: test_detection_checks_itself)
+        assert isinstance(d, Detection) and d.n_people == f.n_people
         for k, g in enumerate(d.groups):
-            assert set(np.flatnonzero(d.labels == k)) == set(g)
             # an o-space centre lies near its members
             assert np.linalg.norm(d.centres[k] - f.xy[g].mean(axis=0)) < 1.5, name
-        assert np.all(d.labels >= -1) and set(d.labels[d.labels >= 0]) == set(range(len(d.groups)))
 
 
 def test_empty_and_one_person_frames(named):
     _, det = named
     for xy, yaw in ((np.zeros((0, 2)), np.zeros(0)), ([], []), ([[1.0, 2.0]], [0.3])):
         d = det.predict(xy, yaw)
-        assert d.groups == [] and d.centres.shape == (0, 2)
-        assert d.labels.tolist() == [-1] * len(yaw)
+        assert d.groups == [] and d.n_people == len(yaw)
 
 
 def test_predict_frames_agrees_with_predict(named, cocktail):
