@@ -7,6 +7,9 @@ author = "the ospace project"
 copyright = "the ospace project"
 extensions = ["myst_nb"]
 nb_execution_mode = "off"
+# the exercises' solutions are folded on the site (ospace_lib.course.stage_book tags them hide-input)
+nb_code_prompt_show = "Show the solution"
+nb_code_prompt_hide = "Hide the solution"
 # the explorer's live widget has no saved state to show on a static page: render its text form
 nb_mime_priority_overrides = [("html", "application/vnd.jupyter.widget-view+json", None)]
 myst_enable_extensions = ["dollarmath", "amsmath"]

@@ -222,7 +222,15 @@ def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
     shutil.copytree(root / "docs", dest)
     (dest / "lessons").mkdir()
     for p in sorted((root / "notebooks").glob("*.ipynb")):
-        shutil.copy2(p, dest / "lessons" / p.name)
+        # the site shows each exercise's solution folded ("hide-input"): a reader sees the task,
+        # the check and its verdict, and opens the solution only on purpose
+        nb = json.loads(p.read_text())
+        for c in nb["cells"]:
+            if _meta(c).get("solution"):
+                tags = c.setdefault("metadata", {}).setdefault("tags", [])
+                if "hide-input" not in tags:
+                    tags.append("hide-input")
+        (dest / "lessons" / p.name).write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
     res = dest / "results"
     res.mkdir()
     figures = sorted((root / "reports" / "figures").glob("*.png"))

@@ -33,6 +33,11 @@ def site(tmp_path_factory):
     return build_book(out).parent
 
 
+def _solutions_in(lesson) -> int:
+    nb = json.loads((ROOT / "notebooks" / f"{lesson}.ipynb").read_text())
+    return sum(bool(c.get("metadata", {}).get("nbgrader", {}).get("solution")) for c in nb["cells"])
+
+
 def _images_in(lesson) -> int:
     nb = json.loads((ROOT / "notebooks" / f"{lesson}.ipynb").read_text())
     return sum("image/png" in o.get("data", {}) for c in nb["cells"] if c["cell_type"] == "code"
@@ -86,6 +91,9 @@ def test_each_lesson_page_has_its_figures_and_no_error_output(site):
             assert (site / "lessons" / src).resolve().is_file(), f"{lesson}: missing figure {src}"
         text = (site / "lessons" / f"{lesson}.html").read_text()
         assert "Traceback (most recent call last)" not in text and "output stderr" not in text, lesson
+        # exercises: the solution folded, the check and its verdict in view
+        assert text.count("Show the solution") == _solutions_in(lesson), f"{lesson}: every solution folded, none else"
+        assert text.count("<pre><span></span>✓ my_") == _solutions_in(lesson), f"{lesson}: each check's verdict is on the page"
         assert not any(c in ("traceback", "stderr", "error") for c in page.classes), lesson
 
 
