@@ -32,18 +32,50 @@ def cmd_fetch(args):
         print(f"{name}: {path}")
 
 
+def _adapt_frames(ds, spec):
+    """The annotated frames ``--adapt-frames A:B`` names, or a one-line error."""
+    from .predictions import parse_frames
+
+    try:
+        sl = parse_frames(spec)
+    except ValueError as e:
+        raise CliError(str(e).replace("--frames", "--adapt-frames")) from None
+    frames = ds.frames[sl]
+    if not frames:
+        raise CliError(f"--adapt-frames {spec} selects no frame of {ds.name} ({len(ds.frames)} annotated frames)")
+    bare = [f.timestamp for f in frames if not f.annotated]
+    if bare:
+        raise CliError(f"--adapt-frames {spec}: frame {bare[0]!r} of {ds.name} has no annotated groups")
+    return frames
+
+
 def cmd_predict(args):
     from .predictions import write_predictions
 
     ds = _load(args.data, args.angle)
+    adapt = _adapt_frames(ds, args.adapt_frames) if args.adapt_frames is not None else None
     if args.method == "gcff":
         from .baselines.gcff import GCFF
 
-        stride = args.stride if args.stride is not None else ds.stride
-        mdl = args.mdl if args.mdl is not None else ds.mdl
-        if stride is None or mdl is None:
-            raise CliError(f"{ds.name} has no published GCFF parameters (settings_gc.mat); give --stride and --mdl")
-        groups = GCFF(stride=stride, mdl=mdl).predict_frames(ds.frames)
+        if args.calibrate:
+            raise CliError("--calibrate is for --method model (GCFF has no cut to calibrate; use --adapt-frames)")
+        if adapt is not None:
+            from .reference import FIXED_GCFF
+
+            # a new room: tune from the one fixed setting (or the one given), ties towards it
+            start = GCFF(stride=FIXED_GCFF["stride"] if args.stride is None else args.stride,
+                         mdl=FIXED_GCFF["mdl"] if args.mdl is None else args.mdl)
+            g = start.tune(adapt, T=args.tuned_for or "2/3")
+            print(f"GCFF tuned on {len(adapt)} frames for T={args.tuned_for or '2/3'}: stride {g.stride} m, "
+                  f"mdl {g.mdl} m²", file=sys.stderr)
+            groups = g.predict_frames(ds.frames)
+        else:
+            stride = args.stride if args.stride is not None else ds.stride
+            mdl = args.mdl if args.mdl is not None else ds.mdl
+            if stride is None or mdl is None:
+                raise CliError(f"{ds.name} has no published GCFF parameters (settings_gc.mat); give --stride and "
+                               "--mdl, or --adapt-frames A:B to tune them on labelled frames")
+            groups = GCFF(stride=stride, mdl=mdl).predict_frames(ds.frames)
     elif args.method == "model":
         if not args.model:
             raise CliError("--method model needs --model CKPT (a checkpoint file or a pretrained name)")
@@ -55,6 +87,15 @@ def cmd_predict(args):
             det = load(args.model)
         if args.tuned_for:
             det.T = args.tuned_for
+        if adapt is not None or args.calibrate:
+            if not hasattr(det, "adapt"):
+                raise CliError(f"{args.model}: only the pair detector (affinity) adapts to a room; "
+                               f"this is a {type(det).__name__}")
+            if adapt is not None and args.calibrate:
+                raise CliError("give --adapt-frames (labelled frames) or --calibrate (unlabelled), not both")
+            det = det.adapt(adapt) if adapt is not None else det.calibrate(ds.frames)
+            how = f"adapted on {len(adapt)} frames" if adapt is not None else f"calibrated on {len(ds.frames)} unlabelled frames"
+            print(f"{how}: cuts {det.thresholds_}", file=sys.stderr)
         groups = det.predict_frames(ds)
     else:  # argparse restricts choices
         raise CliError(f"unknown method {args.method!r}")
@@ -147,6 +188,11 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--tuned-for", choices=["2/3", "1"], default=None,
                     help="--method model: decode with the settings tuned for F1 at this T (default: the checkpoint's)")
     pr.add_argument("--angle", choices=["head", "body"], default="head", help="SALSA: which orientation")
+    pr.add_argument("--adapt-frames", metavar="A:B",
+                    help="a new room: adapt to the annotated frames A:B first (the pair detector: det.adapt; "
+                         "GCFF: stride and mdl tuned on them, ties towards the fixed 0.7 m / 3.0 m², for --tuned-for)")
+    pr.add_argument("--calibrate", action="store_true",
+                    help="--method model: choose the cuts from the data's frames without their labels (det.calibrate)")
     pr.set_defaults(func=cmd_predict)
 
     s = sub.add_parser("score", help="score a prediction file with the GCFF protocol (T=2/3 and T=1)")

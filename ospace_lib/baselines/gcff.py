@@ -85,7 +85,7 @@ from ..validation import check_positions
 from ..detection import Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 
-__all__ = ["GCFF", "tune_gcff", "labels_to_groups", "MAX_EXACT_LABELS", "SOLVERS"]
+__all__ = ["GCFF", "tune_gcff", "TUNE_STRIDES", "TUNE_MDLS", "labels_to_groups", "MAX_EXACT_LABELS", "SOLVERS"]
 
 #: Units of the reference implementation: centimetres per metre.
 _CM = 100.0
@@ -100,6 +100,10 @@ _VIS_MAX_EXPONENT = 150.0
 MAX_EXACT_LABELS = 24
 #: Accepted values of ``GCFF(solver=...)``.
 SOLVERS = ("expansion", "exact")
+#: :meth:`GCFF.tune`'s grid: strides (m) and label costs (m²), spanning the published
+#: settings (Coffee Break Seq2's 0.2 m / 0.7 m² to Cocktail Party's 0.7 m / 3.0 m²).
+TUNE_STRIDES = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+TUNE_MDLS = (0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0)
 #: Safety cap on expansion cycles per solve (convergence takes a handful).
 _MAX_CYCLES = 1000
 #: First guess of the neighbourhoods: people whose o-space proposals are closer than
@@ -290,6 +294,59 @@ class GCFF(Detector):
         warnings.warn("GCFF.predict_groups is deprecated: use GCFF.predict_frames([frame])[0]",
                       DeprecationWarning, stacklevel=2)
         return self.predict_frames([frame])[0]
+
+    # ---------------------------------------------------------------------------------
+    # a new room
+
+    def tune(self, frames, T="2/3", strides=None, mdls=None) -> "GCFF":
+        """A new GCFF whose stride and mdl score best on annotated ``frames`` (this one is
+        left unchanged): grid search over ``strides`` x ``mdls`` (default
+        :data:`TUNE_STRIDES` x :data:`TUNE_MDLS`) by F1 at ``T``.
+
+        Ties go to the setting nearest this detector's own, by the relative distance
+        ``sqrt(((s - s0) / s0)² + ((m - m0) / m0)²)`` (``s0`` at least 0.1 m), then to the
+        smaller stride, then the smaller mdl; ``GCFF(**FIXED_GCFF).tune(frames)`` breaks ties
+        towards the one fixed setting. The new detector's ``tuning_`` holds
+        ``{(stride, mdl): F1}``.
+
+        Raises
+        ------
+        ValueError
+            If no frame is given or one is not annotated.
+        """
+        from ..detection import t_key
+        from ..metrics import f1_at
+
+        frames = as_frames(frames)
+        if not frames:
+            raise ValueError("no frames to tune GCFF on")
+        for f in frames:
+            if getattr(f, "groups", None) is None:
+                raise ValueError(f"frame {f.timestamp!r} has no annotated groups: GCFF.tune needs labelled frames")
+        T = t_key(T)
+        grid = [(float(st), float(m)) for st in (TUNE_STRIDES if strides is None else strides)
+                for m in (TUNE_MDLS if mdls is None else mdls)]
+        params = self.get_params()
+        params.pop("stride"), params.pop("mdl")
+        groups = {g: [] for g in grid}
+        lockstep = self.solver == "expansion" and self.split
+        for f in frames:
+            xy, yaw = check_positions(f.xy, f.yaw)
+            if lockstep and len(xy) >= 2:  # every setting solved together (the same partitions)
+                labs = _split_segments(xy, yaw, grid, self.max_iter)
+            else:
+                labs = [type(self)(st, m, split=self.split, **params).partition(xy, yaw, validate=False)
+                        for st, m in grid]
+            for g, lab in zip(grid, labs):
+                groups[g].append(labels_to_groups(f.ids, lab))
+        truth = [f.groups for f in frames]
+        scores = {g: f1_at(truth, groups[g], T) for g in grid}
+        s0, m0 = max(self.stride, 0.1), self.mdl
+        near = lambda g: ((g[0] - self.stride) / s0) ** 2 + ((g[1] - m0) / m0) ** 2
+        best = max(grid, key=lambda g: (round(scores[g], 9), -near(g), -g[0], -g[1]))
+        new = type(self)(best[0], best[1], split=self.split, **params)
+        new.tuning_ = scores
+        return new
 
     # ---------------------------------------------------------------------------------
     # internals (centimetres)

@@ -450,6 +450,9 @@ class AffinityDetector(Detector):
         validation frames by :meth:`fit`; 0.5 when no validation frames were given.
     T : str
         Which threshold :meth:`predict` and friends use (default ``"2/3"``; set it to switch).
+    calibration_ : dict or None
+        A per-room calibration of the pair probabilities (:meth:`adapt`,
+        :func:`~ospace_lib.beyond.adapt.fit_calibration`); None for the trees' own.
     """
 
     def __init__(self, max_iter: int = 200, learning_rate: float = 0.1, stride: float = 0.7,
@@ -464,6 +467,7 @@ class AffinityDetector(Detector):
         self._forest = None
         self.thresholds_ = {"2/3": 0.5, "1": 0.5}
         self.history = {}
+        self.calibration_ = None
 
     def __repr__(self):
         return (f"AffinityDetector(max_iter={self.max_iter}, learning_rate={self.learning_rate}, "
@@ -488,6 +492,7 @@ class AffinityDetector(Detector):
         self.classifier_ = HistGradientBoostingClassifier(
             max_iter=self.max_iter, learning_rate=self.learning_rate, random_state=self.seed).fit(X, y)
         self._forest = _Forest.from_classifier(self.classifier_)
+        self.calibration_ = None
         self.history = {"train_frames": len(frames), "train_pairs": int(len(y)), "positive_pairs": int(y.sum())}
         if progress:
             print(f"affinity: {len(y)} pairs from {len(frames)} frames", file=sys.stderr, flush=True)
@@ -523,7 +528,33 @@ class AffinityDetector(Detector):
 
     def _probabilities(self, X) -> np.ndarray:
         self._fitted()
-        return self._forest.predict_proba1(X) if len(X) else np.zeros(0)
+        if not len(X):
+            return np.zeros(0)
+        p = self._forest.predict_proba1(X)
+        if self.calibration_ is not None:  # a room's calibration (adapt): the GCFF columns end X
+            from .adapt import apply_calibration
+
+            p = apply_calibration(self.calibration_, p, X[:, X.shape[1] - len(self.gcff_grid):])
+        return p
+
+    # ------------------------------------------------------------------ a new room
+    def adapt(self, frames, T=None, cache: FeatureCache | None = None) -> "AffinityDetector":
+        """A new detector for the room of annotated ``frames`` (a few are enough; this one
+        is left unchanged): the pair probabilities calibrated for the room (logistic on
+        their logit and the GCFF co-memberships, ridge towards no change), then each T's
+        cut re-tuned on the frames. See :func:`ospace_lib.beyond.adapt.adapt`.
+        ``T`` sets the new detector's :attr:`T`."""
+        from .adapt import adapt
+
+        return adapt(self, frames, T=T, cache=cache)
+
+    def calibrate(self, frames, T=None, cache: FeatureCache | None = None) -> "AffinityDetector":
+        """A new detector whose cuts are chosen from unlabelled ``frames`` of a room alone
+        (this one is left unchanged): the cut at which the groups agree best with GCFF
+        over its grid of settings. See :func:`ospace_lib.beyond.adapt.calibrate`."""
+        from .adapt import calibrate
+
+        return calibrate(self, frames, T=T, cache=cache)
 
     def pair_probabilities(self, xy, yaw) -> np.ndarray:
         """Probability that each pair (``numpy.triu_indices`` order) shares a group."""
@@ -554,6 +585,9 @@ class AffinityDetector(Detector):
                       DeprecationWarning, stacklevel=2)
         xy, yaw = check_positions(xy, yaw)
         return self._partition(xy, yaw, self._resolve_T(T))[0]
+
+    #: The cuts :meth:`tune`, :meth:`adapt` and :meth:`calibrate` choose from.
+    CUTS = THRESHOLDS
 
     #: Score and cluster neighbourhood by neighbourhood (the same groups; see :meth:`predict`).
     #: ``False``: every pair of the frame, as before the split.
@@ -705,6 +739,8 @@ class AffinityDetector(Detector):
                     "thresholds": dict(self.thresholds_), "T": self.T, "history": self.history,
                     "forest": {"depth": self._forest.depth, "baseline": self._forest.baseline},
                     "trained_with": {"scikit-learn": sklearn.__version__}}
+        if self.calibration_ is not None:
+            manifest["calibration"] = self.calibration_
         return write_checkpoint(path, CHECKPOINT_KIND, manifest, self._forest.arrays())
 
     def get_params(self) -> dict:
@@ -747,6 +783,17 @@ class AffinityDetector(Detector):
         det.thresholds_ = {T: float(v) for T, v in th.items()}
         det.T = manifest.get("T", "2/3")
         det.history = manifest["history"]
+        cal = manifest.get("calibration")
+        if cal is not None:
+            ok = (isinstance(cal, dict) and set(cal) == {"intercept", "scale", "gcff"}
+                  and isinstance(cal["gcff"], list) and len(cal["gcff"]) == len(det.gcff_grid)
+                  and all(isinstance(v, (int, float)) and np.isfinite(v)
+                          for v in [cal["intercept"], cal["scale"], *cal["gcff"]]))
+            if not ok:
+                raise CheckpointError(f"{path}: calibration must be intercept, scale and one gcff weight a "
+                                      f"setting ({len(det.gcff_grid)}), finite numbers; got {cal!r}")
+            det.calibration_ = {"intercept": float(cal["intercept"]), "scale": float(cal["scale"]),
+                                "gcff": [float(v) for v in cal["gcff"]]}
         return det
 
     @classmethod

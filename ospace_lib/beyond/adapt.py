@@ -1,0 +1,340 @@
+"""A new room: adapt the pair detector from a few labelled frames, or calibrate it from unlabelled ones.
+
+Trained on some rooms, :class:`~ospace_lib.beyond.affinity.AffinityDetector`'s pair
+probabilities rank the pairs of a new room well, but where to cut them (the
+average-linkage threshold) is learned from the training datasets' conventions: each
+dataset draws its own line for "is this person in the group". Two remedies, both
+returning a *new* detector (the one they start from never changes):
+
+* :func:`calibrate` (``det.calibrate(frames)``) needs no labels. For each cut of the
+  threshold grid it asks how well the detector's groups agree with GCFF's over the grid
+  of GCFF settings the pair features already hold (:data:`~ospace_lib.beyond.affinity.GCFF_GRID`;
+  agreement is the protocol's F1 at T with GCFF's groups in the place of the truth), takes
+  the best-agreeing setting for each cut, and keeps the cut that agrees best. GCFF's grid
+  spans the plausible o-space scales; the setting that the affinities agree with
+  best pins down the room's scale and its line. A pure function of the unlabelled
+  frames (:func:`label_free_thresholds`).
+* :func:`adapt` (``det.adapt(frames)``) uses annotated frames of the new room. First a
+  per-room calibration of the pair probabilities: a logistic model
+  ``logit p' = a + b logit p + sum_g w_g c_g`` (``c_g`` the co-membership of the pair in
+  GCFF setting ``g``: re-weighting the GCFF features for the room), fitted on the labelled
+  pairs with a ridge penalty pulling ``(a, b, w)`` towards ``(0, 1, 0)``, the detector
+  unchanged, so a handful of frames moves it only as far as they can tell. Then each T's
+  cut is chosen by F1 on the labelled frames, ties going to the label-free cut of those
+  same frames. The penalty is the first of :data:`ADAPT_RIDGES` (no calibration last)
+  whose cuts score best on the labelled frames (both T's best F1 summed; ties to the
+  stronger): the frames are fitted by log loss but judged by the protocol's F1, so where
+  a few frames separate the pairs too well (a near-step calibration that no cut of the
+  tree can use) they say so themselves.
+
+Both are deterministic and cheap: the trees are not refitted, and the cut sweep runs
+average linkage once a frame (:func:`linkage_path`) and cuts it at every threshold.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Sequence
+
+import numpy as np
+
+from ..detection import T_KEYS, as_frames, t_key
+from ..groups import labels_to_groups
+from ..metrics import score_both
+
+__all__ = ["ADAPT_RIDGE", "ADAPT_RIDGES", "linkage_path", "cut_path", "sweep_cuts", "gcff_partitions", "label_free_thresholds",
+           "fit_calibration", "apply_calibration", "calibrate", "adapt"]
+
+#: Ridge penalty of the per-room calibration (in units of the labelled pairs' summed log
+#: loss): about the weight of thirty pairs, so five frames of six people (75 pairs) move it
+#: a little and twenty frames of a crowd (thousands of pairs) move it as the data say.
+ADAPT_RIDGE = 30.0
+#: The penalties :func:`adapt` chooses from, weakest first (``inf``: no calibration).
+ADAPT_RIDGES = (ADAPT_RIDGE, 10 * ADAPT_RIDGE, float("inf"))
+#: Logits are clipped to this magnitude before calibration (probabilities 1e-6 from 0 or 1).
+_LOGIT_CLIP = 12.0
+
+
+# ----------------------------------------------------------------------------- the cut sweep
+
+def linkage_path(n: int, prob) -> list[tuple[float, int, int]]:
+    """The merges of :func:`~ospace_lib.beyond.affinity.average_link`, in order, with no threshold.
+
+    ``average_link(n, prob, t)`` makes the merges of this list up to the first one whose
+    mean probability is ``<= t``; the merge order does not depend on ``t``. So one path
+    gives every cut (:func:`cut_path`), with the same tie rule (the first best pair in
+    ``(a, b)`` order) and so the same labels.
+
+    Returns
+    -------
+    list of (mean_probability, a, b)
+        Cluster ``b`` merged into cluster ``a`` (clusters named by their first person).
+    """
+    prob = np.asarray(prob, dtype=float).reshape(-1)
+    if len(prob) != n * (n - 1) // 2:
+        raise ValueError(f"{n} people need {n * (n - 1) // 2} pair probabilities, got {len(prob)}")
+    S = [[0.0] * n for _ in range(n)]
+    k = 0
+    for a in range(n):
+        for b in range(a + 1, n):
+            S[a][b] = S[b][a] = float(prob[k])
+            k += 1
+    size = [1] * n
+    alive = list(range(n))
+    path = []
+    while len(alive) > 1:
+        best, pair = -np.inf, None
+        for x, a in enumerate(alive):
+            Sa, na = S[a], size[a]
+            for b in alive[x + 1:]:
+                v = Sa[b] / (na * size[b])
+                if v > best:
+                    best, pair = v, (a, b)
+        a, b = pair
+        path.append((best, a, b))
+        for c in alive:
+            S[a][c] += S[b][c]
+        for c in alive:
+            S[c][a] = S[a][c]
+        S[a][a] = 0.0
+        size[a] += size[b]
+        alive.remove(b)
+    return path
+
+
+def cut_path(n: int, path, threshold: float) -> np.ndarray:
+    """The labels ``average_link(n, prob, threshold)`` gives, from ``linkage_path(n, prob)``."""
+    owner = list(range(n))
+    for best, a, b in path:
+        if best <= threshold:
+            break
+        owner = [a if o == b else o for o in owner]
+    first = {}
+    for o in owner:
+        first.setdefault(o, len(first))
+    return np.array([first[o] for o in owner], dtype=int)
+
+
+def sweep_cuts(frames, probabilities, thresholds) -> dict:
+    """``{threshold: each frame's groups (tuples of ids)}``, average linkage run once a frame."""
+    paths = [linkage_path(f.n_people, p) for f, p in zip(frames, probabilities)]
+    return {float(t): [labels_to_groups(f.ids, cut_path(f.n_people, pa, t)) for f, pa in zip(frames, paths)]
+            for t in thresholds}
+
+
+# ----------------------------------------------------------------------------- label-free cut
+
+def gcff_partitions(n: int, X, n_gcff: int) -> list[np.ndarray]:
+    """GCFF's partition of a frame of ``n`` people for each setting of the features'
+    grid, read back from the co-membership columns (the last ``n_gcff`` of ``X``, pairs in
+    ``numpy.triu_indices`` order): people together in a setting share a label."""
+    from ..neighbourhoods import components
+
+    X = np.asarray(X, dtype=float)
+    i, j = np.triu_indices(n, 1)
+    out = []
+    for c in range(X.shape[1] - n_gcff, X.shape[1]):
+        m = X[:, c] > 0.5
+        out.append(components(n, i[m], j[m]))
+    return out
+
+
+def _agreement(frames, features, n_gcff, cuts) -> dict:
+    """``{threshold: {T: F1 of the cut against the best-agreeing GCFF setting}}``."""
+    pseudo = [[] for _ in range(n_gcff)]
+    for f, X in zip(frames, features):
+        for g, lab in enumerate(gcff_partitions(f.n_people, X, n_gcff)):
+            pseudo[g].append(labels_to_groups(f.ids, lab))
+    table = {}
+    for t, groups in cuts.items():
+        best = {T: 0.0 for T in T_KEYS}
+        for ps in pseudo:
+            s = score_both(ps, groups)
+            for T in T_KEYS:
+                best[T] = max(best[T], s[f"T={T}"].f1)
+        table[t] = best
+    return table
+
+
+def _pick(table: dict, T: str, prefer: float) -> float:
+    """The threshold with the highest score at T; ties to the one nearest ``prefer``."""
+    return max(table, key=lambda t: (round(table[t][T], 9), -abs(t - prefer), -t))
+
+
+def label_free_thresholds(frames, probabilities, features, n_gcff: int, thresholds, prefer=None):
+    """The label-free cut of each T (see the module docstring): a pure function of
+    unlabelled frames (their positions and orientations), the detector's pair
+    probabilities and features of them.
+
+    Parameters
+    ----------
+    frames : sequence of Frame
+        Only ``ids``, ``n_people`` are read (labels, if any, are ignored).
+    probabilities, features : sequences, one array a frame
+        The detector's pair probabilities and pair features (triu order).
+    n_gcff : int
+        How many GCFF co-membership columns end the features.
+    thresholds : sequence of float
+        The cuts to choose from.
+    prefer : dict, optional
+        ``{T: threshold}`` that ties go to (default 0.5).
+
+    Returns
+    -------
+    chosen : dict ``{T: threshold}``
+    table : dict ``{threshold: {T: agreement}}``
+    """
+    keep = [k for k, f in enumerate(frames) if f.n_people >= 2]
+    if not keep:
+        raise ValueError("label-free calibration needs frames with two or more people")
+    frames = [frames[k] for k in keep]
+    probabilities = [probabilities[k] for k in keep]
+    features = [features[k] for k in keep]
+    table = _agreement(frames, features, n_gcff, sweep_cuts(frames, probabilities, thresholds))
+    prefer = prefer or {}
+    return {T: _pick(table, T, prefer.get(T, 0.5)) for T in T_KEYS}, table
+
+
+# ----------------------------------------------------------------------------- calibration
+
+def _logit(p):
+    p = np.clip(np.asarray(p, dtype=float), 1e-12, 1 - 1e-12)
+    return np.clip(np.log(p) - np.log1p(-p), -_LOGIT_CLIP, _LOGIT_CLIP)
+
+
+def _design(p, G):
+    return np.column_stack([np.ones(len(p)), _logit(p), np.asarray(G, dtype=float).reshape(len(p), -1)])
+
+
+def fit_calibration(p, G, y, ridge: float = ADAPT_RIDGE, iters: int = 100) -> dict:
+    """Per-room calibration of pair probabilities ``p`` (see the module docstring).
+
+    Minimises the summed log loss of ``sigmoid(a + b logit p + G w)`` on labels ``y``
+    plus ``ridge / 2 * |(a, b, w) - (0, 1, 0)|²`` by Newton's method (a strictly convex
+    problem: one answer, reached deterministically).
+
+    Returns
+    -------
+    dict
+        ``{"intercept": a, "scale": b, "gcff": [w...]}``, plain floats.
+    """
+    Z = _design(p, G)
+    y = np.asarray(y, dtype=float).reshape(-1)
+    if len(y) != len(Z):
+        raise ValueError(f"{len(Z)} pairs but {len(y)} labels")
+    prior = np.zeros(Z.shape[1])
+    prior[1] = 1.0
+    th = prior.copy()
+    for _ in range(iters):
+        s = np.clip(Z @ th, -35, 35)
+        q = 1.0 / (1.0 + np.exp(-s))
+        grad = Z.T @ (q - y) + ridge * (th - prior)
+        H = (Z * (q * (1 - q))[:, None]).T @ Z + ridge * np.eye(len(th))
+        step = np.linalg.solve(H, grad)
+        th = th - step
+        if np.max(np.abs(step)) < 1e-10:
+            break
+    return {"intercept": float(th[0]), "scale": float(th[1]), "gcff": [float(v) for v in th[2:]]}
+
+
+def apply_calibration(calibration: dict, p, G) -> np.ndarray:
+    """The calibrated probabilities of :func:`fit_calibration`'s model."""
+    p = np.asarray(p, dtype=float).reshape(-1)
+    if len(p) == 0:
+        return p
+    w = np.r_[calibration["intercept"], calibration["scale"], calibration["gcff"]]
+    s = np.clip(_design(p, G) @ w, -35, 35)
+    return 1.0 / (1.0 + np.exp(-s))
+
+
+# ----------------------------------------------------------------------------- the two remedies
+
+def _new_detector(det):
+    new = copy.copy(det)
+    new.thresholds_ = dict(det.thresholds_)
+    new.history = copy.deepcopy(det.history)
+    new.calibration_ = None if det.calibration_ is None else copy.deepcopy(det.calibration_)
+    return new
+
+
+def _pair_targets(frame) -> np.ndarray:
+    """1 for each pair (triu order) in the same true group of two or more (as the
+    detector's training targets)."""
+    lab = frame.group_labels()
+    i, j = np.triu_indices(frame.n_people, 1)
+    return ((lab[i] == lab[j]) & (lab[i] >= 0)).astype(int)
+
+
+def calibrate(det, frames, T=None, cache=None):
+    """A copy of ``det`` whose cut for each T is the label-free one of ``frames``
+    (:func:`label_free_thresholds`; any labels they carry are not read). ``T``: the
+    threshold the copy uses (``det.T`` of the copy; default: the same as ``det``'s)."""
+    det._fitted()
+    frames = [f for f in as_frames(frames) if f.n_people >= 2]
+    feats = [det._features(f, cache) for f in frames]
+    probs = [det._probabilities(X) for X in feats]
+    chosen, table = label_free_thresholds(frames, probs, feats, len(det.gcff_grid), det.CUTS,
+                                          prefer=det.thresholds_)
+    new = _new_detector(det)
+    new.thresholds_ = {key: float(chosen[key]) for key in T_KEYS}
+    if T is not None:
+        new.T = t_key(T)
+    new.history["calibrated"] = {"rule": "label-free: best agreement with GCFF over its grid",
+                                 "frames": len(frames), "thresholds": dict(new.thresholds_)}
+    return new
+
+
+def adapt(det, frames, T=None, cache=None, ridges=ADAPT_RIDGES):
+    """A copy of ``det`` adapted to a room from its annotated ``frames`` (see the module
+    docstring): the pair probabilities calibrated for the room, then each T's cut
+    re-tuned on the frames (both: the calibration moves the probabilities under both).
+    ``T``: the threshold the copy uses (default: the same as ``det``'s).
+
+    Raises
+    ------
+    ValueError
+        If a frame has no annotation, or no frame has two or more people.
+    """
+    det._fitted()
+    frames = as_frames(frames)
+    for f in frames:
+        if not f.annotated:
+            raise ValueError(f"frame {f.timestamp!r} has no annotated groups: adapt needs labelled frames")
+    frames = [f for f in frames if f.n_people >= 2]
+    if not frames:
+        raise ValueError("adapt needs annotated frames with two or more people")
+    n_gcff = len(det.gcff_grid)
+    feats = [det._features(f, cache) for f in frames]
+    base = _new_detector(det)
+    base.calibration_ = None
+    raw = [base._probabilities(X) for X in feats]
+    y = np.concatenate([_pair_targets(f) for f in frames])
+    X = np.vstack(feats)
+    truth = [f.groups for f in frames]
+    tried = []
+    for ridge in ridges:
+        if np.isfinite(ridge):
+            cal = fit_calibration(np.concatenate(raw), X[:, X.shape[1] - n_gcff:], y, ridge)
+            probs = [apply_calibration(cal, p, Xf[:, Xf.shape[1] - n_gcff:]) for p, Xf in zip(raw, feats)]
+        else:
+            cal, probs = None, raw
+        lf, _ = label_free_thresholds(frames, probs, feats, n_gcff, det.CUTS)
+        table = {}
+        for t, groups in sweep_cuts(frames, probs, det.CUTS).items():
+            s = score_both(truth, groups)
+            table[t] = {key: s[f"T={key}"].f1 for key in T_KEYS}
+        thr = {key: float(_pick(table, key, lf[key])) for key in T_KEYS}
+        tried.append((round(sum(table[thr[key]][key] for key in T_KEYS), 9), ridge, cal, thr, table))
+    # the best summed F1; ties to the stronger penalty (later in the ladder)
+    score, ridge, cal, thr, table = max(reversed(tried), key=lambda r: r[0])
+    new = _new_detector(det)
+    new.calibration_ = cal
+    new.thresholds_ = thr
+    if T is not None:
+        new.T = t_key(T)
+    new.history["adapted"] = {"frames": len(frames), "pairs": int(len(y)),
+                              "ridge": float(ridge) if np.isfinite(ridge) else None,
+                              "calibration": cal, "thresholds": dict(thr),
+                              "f1_on_frames": {k: round(table[thr[k]][k], 4) for k in T_KEYS},
+                              "ridges_tried": {str(r[1]): r[0] for r in tried}}
+    return new
