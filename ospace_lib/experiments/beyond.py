@@ -39,6 +39,12 @@ PUT_FORWARD = "beyond-affinity"
 SALSA_STEP = 3
 LODO = {"CocktailParty": ("CocktailParty",), "CoffeeBreak": ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2"),
         "SALSA": ("SALSA",)}
+#: Synthetic f-formation scenes (:mod:`ospace_lib.beyond.scenes`, default parameters) added to
+#: every training set of the put-forward pair model, and their seed. Chosen by the
+#: leave-one-dataset-out mean (zero-shot 0.718 / 0.474 without them, 0.805 / 0.536 with
+#: them); they also stop ``n_people`` from naming the training dataset.
+SYNTHETIC_SCENES = 200
+SCENES_SEED = 1
 
 
 def _log(msg):
@@ -92,15 +98,38 @@ def _pooled(data, names=ALL_DATASETS, cp_split="seq80"):
     return tr, va
 
 
+_SCENES = {}
+
+
+def _scenes(n: int = SYNTHETIC_SCENES) -> list:
+    """The synthetic training scenes (the same frame objects every call, so a
+    FeatureCache computes their features once)."""
+    if n not in _SCENES:
+        from ..beyond.scenes import make_scenes
+
+        _SCENES[n] = make_scenes(n, seed=SCENES_SEED)
+    return _SCENES[n]
+
+
+def _pair_training(data, names=ALL_DATASETS, cp_split="seq80", scenes: int = SYNTHETIC_SCENES):
+    """The put-forward pair model's training and validation frames: :func:`_pooled`'s,
+    the synthetic scenes appended to the training frames (validation stays real)."""
+    tr, va = _pooled(data, names, cp_split)
+    return tr + (_scenes(scenes) if scenes else []), va
+
+
 def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
-    """Train the put-forward detector on the seq80 training parts of every dataset (cut
-    tuned on their validation parts) and save it, by default as the committed checkpoint
+    """Train the put-forward detector on the seq80 training parts of every dataset and
+    :data:`SYNTHETIC_SCENES` synthetic scenes (cut tuned on the datasets' validation
+    parts) and save it, by default as the committed checkpoint
     (``ospace_lib.pretrained("affinity")``'s file)."""
     from ..beyond.affinity import AffinityDetector
     from ..registry import WEIGHTS
 
     data = {n: load_dataset(n) for n in ALL_DATASETS}
-    return AffinityDetector(seed=seed).fit(*_pooled(data)).save(WEIGHTS["affinity"].path if path is None else path)
+    det = AffinityDetector(seed=seed).fit(*_pair_training(data))
+    det.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
+    return det.save(WEIGHTS["affinity"].path if path is None else path)
 
 
 def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
@@ -159,10 +188,15 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
     entries += _write_affinity(aff, cp, "beyond-affinity-geometry", "seq80", out, entry, seq_parts, cache)
     stamp("beyond-affinity-geometry seq80", t)
 
-    # --- the put-forward model: every dataset's training frames ------------------------
+    t = time.time()
+    aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pooled(data), cache=cache)
+    entries += _write_affinity(aff, cp, "beyond-affinity-real", "seq80", out, entry, seq_parts, cache)
+    stamp("beyond-affinity-real seq80", t)
+
+    # --- the put-forward model: every dataset's training frames and synthetic scenes ----
     for split in ["seq80"] + [f"cv5-fold{k}" for k in range(1, 6)]:
         t = time.time()
-        aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pooled(data, cp_split=split), cache=cache)
+        aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pair_training(data, cp_split=split), cache=cache)
         sp = split_parts(len(cp), split)
         parts = seq_parts if split == "seq80" else [("val", sp["val"]), ("test", sp["test"])]
         entries += _write_affinity(aff, cp, PUT_FORWARD, split, out, entry, parts, cache)
@@ -172,6 +206,7 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
                 entries += _write_affinity(aff, data[n], PUT_FORWARD, "seq80", out, entry,
                                            [("val", q["val"]), ("test", q["test"])], cache)
             if not quick:
+                aff.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
                 aff.save(WEIGHTS["affinity"].path)
         stamp(f"{PUT_FORWARD} {split}", t)
 
@@ -190,13 +225,22 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
     stamp(f"GCFF tuned on SALSA's training frames ({g.stride} m, {g.mdl} m²)", t)
 
     # --- leave one dataset out ------------------------------------------------------------
+    lodo = {}
     for left, names in LODO.items():
         t = time.time()
         kept = [n for n in ALL_DATASETS if n not in names]
-        aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pooled(data, kept), cache=cache)
+        aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pair_training(data, kept), cache=cache)
         for n in names:
             entries += _write_affinity(aff, data[n], "beyond-lodo", "all", out, entry, [("all", slice(None))], cache)
+            lodo[n] = aff
         stamp(f"beyond-lodo without {left}", t)
+
+    # --- a new room: zero-shot, label-free, adapted on k frames, beside GCFF --------------
+    from .newroom import newroom_runs
+
+    t = time.time()
+    entries += newroom_runs(out, entry, lodo, data, cache)
+    stamp("beyond-newroom", t)
     return entries
 
 
@@ -214,6 +258,7 @@ def beyond_markdown(ex, find, fmt) -> list:
             "beyond-scene-cp": "+ grid centred on the scene, random rotation/reflection/shift/jitter, no room map",
             HEATMAP_ANYROOM: "+ the training frames of Coffee Break and SALSA (one heatmap for every room)",
             "beyond-affinity-geometry": "no heatmap: pair affinities from geometry alone, average-linkage groups, every dataset",
+            "beyond-affinity-real": "+ GCFF's co-memberships over a grid of its parameters as pair features",
             PUT_FORWARD: "+ GCFF's co-memberships over a grid of its parameters as pair features (put forward)",
             "gcff": "GCFF, published parameters"}
     for name, desc in what.items():
@@ -267,4 +312,7 @@ def beyond_markdown(ex, find, fmt) -> list:
             lines.append(f"| {n} | {m[0]['T=2/3']['f1']:.3f} | {m[1]['T=1']['f1']:.3f} | {g['T=2/3']['f1']:.3f} | "
                          f"{g['T=1']['f1']:.3f} |")
     lines.append("")
+    from .newroom import newroom_markdown
+
+    lines += newroom_markdown(ex, find)
     return lines

@@ -182,6 +182,9 @@ def render_markdown(results: dict) -> str:
     from .beyond import beyond_markdown
 
     lines += beyond_markdown(ex, _find, _fmt)
+    from .robustness import robustness_markdown
+
+    lines += robustness_markdown(results.get("robustness"))
     lines += ["## Every scored part", "",
               "| method | split | part | frames | T=2/3 P / R / F1 | T=1 P / R / F1 | predictions |",
               "|---|---|---|---|---|---|---|"]
@@ -216,6 +219,10 @@ def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | Non
 
         entries += beyond_runs(out, entry, quick, seed)
     results = {"experiments": entries}
+    if beyond:
+        from .robustness import robustness_runs
+
+        results["robustness"] = robustness_runs(seed=seed, draws=1 if quick else 5)
     # prediction files of experiments that no longer exist would only mislead
     written = {(root / e["pred_file"]).resolve() for e in entries}
     for stale in (out / "preds").glob("*.jsonl"):
@@ -225,6 +232,11 @@ def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | Non
     from .figures import write_figures
 
     write_figures(results, figures, out / "figures")
+    from .newroom import newroom_figure
+    from .robustness import robustness_figure
+
+    newroom_figure(results, out / "figures" / "newroom.png")
+    robustness_figure(results.get("robustness"), out / "figures" / "robustness.png")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     md = render_markdown(results)
     (out / "results.md").write_text(md)
