@@ -65,14 +65,15 @@ test-lib: $(STAMP) chromium
 test-notebooks: $(STAMP)
 	$(PY) -m pytest --nbval --nbval-current-env notebooks/
 
-# headless Chromium for the browser half of tests/test_book.py: Debian's package, installed when
-# it is missing and this is root with apt-get (a few minutes the first time, nothing after);
-# anywhere else, or with NO_CHROMIUM=1, those tests skip and say why.
+# Debian packages of the course site's tests: chromium (headless, for the browser half of
+# tests/test_book.py) and libjs-mathjax (the site's formulas without a CDN). Installed when one
+# is missing and this is root with apt-get (a few minutes the first time, nothing after);
+# anywhere else, or with NO_CHROMIUM=1, the browser tests skip and say why.
 chromium:
-	@if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then :; \
+	@if { command -v chromium || command -v chromium-browser; } >/dev/null 2>&1 && [ -f /usr/share/javascript/mathjax/MathJax.js ]; then :; \
 	elif [ "$(NO_CHROMIUM)" != 1 ] && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	  echo "installing Debian's chromium for tests/test_book.py"; \
-	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } \
+	  echo "installing Debian's chromium and libjs-mathjax for tests/test_book.py"; \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium libjs-mathjax >/dev/null; } \
 	    || echo "chromium could not be installed: tests/test_book.py will skip its browser checks"; \
 	else echo "no chromium here (not root with apt-get, or NO_CHROMIUM=1): tests/test_book.py will skip its browser checks"; fi
 

@@ -247,16 +247,47 @@ def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
     return dest
 
 
+#: Where a system copy of MathJax 2 may be (Debian's ``libjs-mathjax``); ``$OSPACE_MATHJAX`` overrides.
+MATHJAX_DIRS = ("/usr/share/javascript/mathjax",)
+# the parts of MathJax 2 that TeX input and CommonHTML output need (about 1.5 MB of its 54)
+_MATHJAX_PARTS = ("MathJax.js", "config/TeX-AMS_CHTML.js", "jax/input/TeX", "jax/output/CommonHTML",
+                  "jax/element", "extensions", "fonts/HTML-CSS/TeX/woff")
+
+
+def _local_mathjax(static: Path) -> bool:
+    """Copy a local MathJax 2 into ``static/mathjax`` when there is one, so the site renders its
+    formulas offline; without one, Sphinx's default (MathJax from its CDN) stays."""
+    import os
+
+    for d in filter(None, (os.environ.get("OSPACE_MATHJAX"), *MATHJAX_DIRS)):
+        d = Path(d)
+        if (d / "MathJax.js").is_file() and (d / "config" / "TeX-AMS_CHTML.js").is_file():
+            for part in _MATHJAX_PARTS:
+                src, dst = d / part, static / "mathjax" / part
+                if src.is_dir():
+                    shutil.copytree(src, dst, dirs_exist_ok=True)
+                elif src.is_file():
+                    dst.parent.mkdir(parents=True, exist_ok=True)
+                    shutil.copy2(src, dst)
+            return True
+    return False
+
+
 def build_book(out: Path | str, root: Path | str = ROOT, quiet: bool = True) -> Path:
     """Build the course site into ``out/html`` from ``out/src`` (see :func:`stage_book`);
     returns the path of its ``index.html``. Nothing is executed: the notebooks' stored
-    outputs are rendered. Raises RuntimeError when Sphinx fails."""
+    outputs are rendered. Formulas use a local MathJax when the machine has one (Debian's
+    ``libjs-mathjax``), else MathJax's CDN. Raises RuntimeError when Sphinx fails."""
     from sphinx.cmd.build import build_main
 
     out = Path(out)
     src = stage_book(out / "src", root)
     html = out / "html"
     args = ["-b", "html", "-E", "-d", str(out / "doctrees"), str(src), str(html)]
+    if _local_mathjax(src / "_static"):
+        # MathJax 2: no MathJax 3 configuration object (myst would write one), which MathJax 2 misreads
+        args[:0] = ["-D", "html_static_path=_static", "-D", "mathjax_path=mathjax/MathJax.js?config=TeX-AMS_CHTML",
+                    "-D", "myst_update_mathjax=0"]
     if quiet:
         args.insert(0, "-q")
     rc = build_main(args)

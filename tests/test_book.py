@@ -120,7 +120,7 @@ def _chromium(*args, timeout=120):
 def test_chromium_renders_every_lesson_with_its_figures(site):
     for lesson in LESSONS:
         url = (site / "lessons" / f"{lesson}.html").as_uri()
-        r = _chromium("--virtual-time-budget=5000", "--dump-dom", url)
+        r = _chromium("--virtual-time-budget=8000", "--dump-dom", url)
         assert r.returncode == 0, f"{lesson}: chromium failed: {r.stderr[-500:]}"
         dom = r.stdout
         title = re.search(r"<h1>(.*?)<a", dom, re.S)
@@ -128,6 +128,9 @@ def test_chromium_renders_every_lesson_with_its_figures(site):
         n = len(re.findall(r'<img [^>]*src="[^"]*_images/', dom))
         assert n == _images_in(lesson), f"{lesson}: the browser shows {n} figures, the notebook has {_images_in(lesson)}"
         assert "Traceback (most recent call last)" not in dom, lesson
+        if lesson.startswith("04") and (site / "_static" / "mathjax" / "MathJax.js").is_file():
+            # built with the machine's MathJax (Debian's libjs-mathjax): the formulas are typeset
+            assert "MathJax_CHTML" in dom, f"{lesson}: the formulas were not typeset by the local MathJax"
 
 
 def test_chromium_screenshot_of_a_lesson_is_not_blank(site, tmp_path):
