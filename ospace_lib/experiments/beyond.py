@@ -42,9 +42,7 @@ LODO = {"CocktailParty": ("CocktailParty",), "CoffeeBreak": ("CoffeeBreak/Seq1",
 #: Synthetic f-formation scenes (:mod:`ospace_lib.beyond.scenes`, default parameters) added to
 #: every training set of the put-forward pair model, and their seed. Chosen by the
 #: leave-one-dataset-out mean (zero-shot 0.718 / 0.474 without them, 0.805 / 0.536 with
-#: them); they also stop ``n_people`` from naming the training dataset. The committed
-#: checkpoint, its registry entry and the reports are built with them (0 trains on the
-#: datasets alone, the checkpoint before them).
+#: them); they also stop ``n_people`` from naming the training dataset.
 SYNTHETIC_SCENES = 200
 SCENES_SEED = 1
 
@@ -130,8 +128,7 @@ def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
 
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     det = AffinityDetector(seed=seed).fit(*_pair_training(data))
-    if SYNTHETIC_SCENES:
-        det.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
+    det.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
     return det.save(WEIGHTS["affinity"].path if path is None else path)
 
 
@@ -209,8 +206,7 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
                 entries += _write_affinity(aff, data[n], PUT_FORWARD, "seq80", out, entry,
                                            [("val", q["val"]), ("test", q["test"])], cache)
             if not quick:
-                if SYNTHETIC_SCENES:
-                    aff.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
+                aff.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
                 aff.save(WEIGHTS["affinity"].path)
         stamp(f"{PUT_FORWARD} {split}", t)
 
