@@ -40,10 +40,12 @@ SALSA_STEP = 3
 LODO = {"CocktailParty": ("CocktailParty",), "CoffeeBreak": ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2"),
         "SALSA": ("SALSA",)}
 #: Synthetic f-formation scenes (:mod:`ospace_lib.beyond.scenes`, default parameters) added to
-#: every training set of the put-forward pair model, and their seed. Chosen by the
-#: leave-one-dataset-out mean (zero-shot 0.718 / 0.474 without them, 0.805 / 0.536 with
-#: them); they also stop ``n_people`` from naming the training dataset.
-SYNTHETIC_SCENES = 200
+#: every training set of the put-forward pair model, and their seed. 200 were measured
+#: to raise the leave-one-dataset-out zero-shot mean (0.718 / 0.474 without them, 0.805 /
+#: 0.536 with them), but the committed checkpoint and the reports have not been rebuilt
+#: with them yet: until they are, the put-forward model trains without (0), so that
+#: ``pretrain`` and ``make reproduce`` rebuild the registered checkpoint byte for byte.
+SYNTHETIC_SCENES = 0
 SCENES_SEED = 1
 
 
@@ -128,7 +130,8 @@ def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
 
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     det = AffinityDetector(seed=seed).fit(*_pair_training(data))
-    det.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
+    if SYNTHETIC_SCENES:
+        det.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
     return det.save(WEIGHTS["affinity"].path if path is None else path)
 
 
@@ -206,7 +209,8 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
                 entries += _write_affinity(aff, data[n], PUT_FORWARD, "seq80", out, entry,
                                            [("val", q["val"]), ("test", q["test"])], cache)
             if not quick:
-                aff.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
+                if SYNTHETIC_SCENES:
+                    aff.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
                 aff.save(WEIGHTS["affinity"].path)
         stamp(f"{PUT_FORWARD} {split}", t)
 
@@ -259,7 +263,7 @@ def beyond_markdown(ex, find, fmt) -> list:
             HEATMAP_ANYROOM: "+ the training frames of Coffee Break and SALSA (one heatmap for every room)",
             "beyond-affinity-geometry": "no heatmap: pair affinities from geometry alone, average-linkage groups, every dataset",
             "beyond-affinity-real": "+ GCFF's co-memberships over a grid of its parameters as pair features",
-            PUT_FORWARD: f"+ {SYNTHETIC_SCENES} synthetic f-formation scenes in training (put forward)",
+            PUT_FORWARD: "+ GCFF's co-memberships over a grid of its parameters as pair features (put forward)",
             "gcff": "GCFF, published parameters"}
     for name, desc in what.items():
         v = both(name, dataset="CocktailParty", split="seq80", part="val")
