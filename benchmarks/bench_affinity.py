@@ -8,19 +8,9 @@ a crowd, SALSA (18 people, reported). Exits non-zero when the target is missed.
 """
 
 import argparse
-import statistics
 import sys
-import time
 
-
-def _time_frames(det, frames):
-    det.predict(frames[0].xy, frames[0].yaw)  # warm up
-    ms = []
-    for f in frames:
-        t = time.perf_counter()
-        det.predict(f.xy, f.yaw)
-        ms.append((time.perf_counter() - t) * 1e3)
-    return statistics.median(ms), sorted(ms)[int(0.9 * len(ms))]
+from _timing import time_frames
 
 
 def main():
@@ -33,12 +23,12 @@ def main():
     det = ospace_lib.load(args.model)
     print(f"model: {args.model} ({type(det).__name__})")
     cp = load_dataset("CocktailParty")
-    med, p90 = _time_frames(det, cp.frames)
+    med, p90 = time_frames(det, cp.frames)
     print(f"Cocktail Party, one frame at a time ({len(cp.frames)} frames, 6 people): "
           f"median {med:.2f} ms, p90 {p90:.2f} ms (target <= 5 ms)")
     ok = med <= 5.0
     salsa = load_dataset("SALSA")
-    smed, sp90 = _time_frames(det, salsa.frames[::10])
+    smed, sp90 = time_frames(det, salsa.frames[::10])
     print(f"SALSA, one frame at a time ({len(salsa.frames[::10])} frames, 18 people): "
           f"median {smed:.2f} ms, p90 {sp90:.2f} ms (reported, no target)")
     print("OK" if ok else "TARGET MISSED")

@@ -13,19 +13,10 @@ non-zero when the training target is missed.
 
 import argparse
 import os
-import statistics
 import sys
 import time
 
-
-def _time_frames(det, frames):
-    det.predict(frames[0].xy, frames[0].yaw)  # warm up
-    ms = []
-    for f in frames:
-        t = time.perf_counter()
-        det.predict(f.xy, f.yaw)
-        ms.append((time.perf_counter() - t) * 1e3)
-    return statistics.median(ms), sorted(ms)[int(0.9 * len(ms))]
+from _timing import time_frames
 
 
 def main():
@@ -53,14 +44,14 @@ def main():
     print(f"{args.data} cv5-dante-fold{args.fold}: trained in {sec:.1f} s ({h['epochs']} epochs, "
           f"{sec / h['epochs']:.2f} s an epoch, epoch {h['best_epoch']} kept), {threads or torch.get_num_threads()} torch "
           f"thread(s), load average {load0:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (target <= 60 s)")
-    med, p90 = _time_frames(det, ds.frames)
+    med, p90 = time_frames(det, ds.frames)
     print(f"predict, one frame at a time ({len(ds.frames)} frames, 6 people): median {med:.2f} ms, p90 {p90:.2f} ms")
     try:
         salsa = load_dataset("SALSA")
     except Exception as e:  # SALSA is optional here
         print(f"SALSA not timed ({e})")
     else:
-        smed, sp90 = _time_frames(det, salsa.frames[::20])
+        smed, sp90 = time_frames(det, salsa.frames[::20])
         print(f"predict on SALSA ({len(salsa.frames[::20])} frames, 18 people): median {smed:.2f} ms, p90 {sp90:.2f} ms")
     ok = sec <= 60.0
     print("OK" if ok else "TARGET MISSED")

@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["CheckpointError", "write_checkpoint", "read_checkpoint", "peek_kind", "register_kind", "load_any",
+__all__ = ["CheckpointError", "write_checkpoint", "read_checkpoint", "peek_kind", "register_kind", "load_any", "build_detector",
+           "check_thresholds",
            "FORMAT", "FORMAT_VERSION"]
 
 FORMAT = "ospace-checkpoint"
@@ -175,6 +176,26 @@ def require(path, manifest: dict, keys) -> None:
     missing = [k for k in keys if k not in manifest]
     if missing:
         _refuse(path, f"{MANIFEST} lacks {missing}")
+
+
+def build_detector(path, cls, params):
+    """``cls(**params)`` of a manifest's parameters, refused with a :class:`CheckpointError`
+    when they are not a mapping or the constructor rejects them."""
+    if not isinstance(params, dict):
+        _refuse(path, f"params must be a mapping, got {type(params).__name__}")
+    try:
+        return cls(**params)
+    except (TypeError, ValueError) as e:
+        _refuse(path, f"bad detector parameters ({e})")
+
+
+def check_thresholds(path, thresholds, keys) -> dict:
+    """A manifest's per-T thresholds as floats: a number in [0, 1] for each of ``keys``."""
+    th = thresholds
+    if (not isinstance(th, dict) or set(th) != set(keys)
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v <= 1 for v in th.values())):
+        _refuse(path, f"thresholds must be a number in [0, 1] for each of {tuple(keys)}, got {th!r}")
+    return {T: float(v) for T, v in th.items()}
 
 
 def register_kind(kind: str):

@@ -23,6 +23,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from .checkpoint import read_checkpoint
 from .groups import labels_to_groups
 from .validation import check_positions
 
@@ -164,6 +165,18 @@ class Detector:
 
     #: The match threshold decisions are tuned for (``"2/3"`` or ``"1"``).
     _T = "2/3"
+    #: The ``kind`` of this detector's checkpoints (:mod:`ospace_lib.checkpoint`); None: it has none.
+    CHECKPOINT_KIND = None
+
+    @classmethod
+    def load(cls, path):
+        """Read a checkpoint of this detector's kind (a
+        :class:`~ospace_lib.checkpoint.CheckpointError` if it is not one; nothing in it is
+        executed); the subclass's ``from_checkpoint`` rebuilds the detector."""
+        if cls.CHECKPOINT_KIND is None:
+            raise TypeError(f"{cls.__name__} has no checkpoints")
+        manifest, arrays = read_checkpoint(path, cls.CHECKPOINT_KIND)
+        return cls.from_checkpoint(manifest, arrays, path)
 
     @property
     def T(self) -> str:

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from .augment import FLIPS, flip_name
-from .checkpoint import CheckpointError, load_any, peek_kind, read_checkpoint, register_kind, require, write_checkpoint
+from .checkpoint import CheckpointError, load_any, peek_kind, register_kind, require, write_checkpoint
 from .decode import Decoder
 from .detection import T_KEYS, Detection, Detector, as_frames
 from .features import MAX_PEOPLE, Normalizer, encode_scenes
@@ -44,6 +44,8 @@ class GroupDetector(Detector):
     (:mod:`ospace_lib.beyond.anyroom`) moves its grid with the people, so it serves
     rooms of any size; otherwise the grid is the training room's.
     """
+
+    CHECKPOINT_KIND = CHECKPOINT_KIND
 
     net: OSpaceNet
     grid: Grid
@@ -208,8 +210,7 @@ class GroupDetector(Detector):
             warnings.warn("GroupDetector.load of a non-heatmap checkpoint is deprecated: use ospace_lib.load(path)",
                           DeprecationWarning, stacklevel=2)
             return load_any(path)
-        manifest, arrays = read_checkpoint(path, CHECKPOINT_KIND)
-        return cls.from_checkpoint(manifest, arrays, path)
+        return super().load(path)
 
     @classmethod
     def from_checkpoint(cls, m: dict, arrays: dict, path="checkpoint") -> "GroupDetector":

@@ -61,7 +61,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..checkpoint import CheckpointError, read_checkpoint, register_kind, require, write_checkpoint
+from ..checkpoint import CheckpointError, build_detector, check_thresholds, register_kind, require, write_checkpoint
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 from ..metrics import T_ALL, T_CARD, Score, match_frame
@@ -464,6 +464,8 @@ class DanteDetector(Detector):
         What training did: epochs, the epoch kept, validation scores per epoch, seconds.
     """
 
+    CHECKPOINT_KIND = CHECKPOINT_KIND
+
     def __init__(self, dyad_filters=(16, 64), context_filters=(64, 128), dense_units=(512, 256),
                  dropout: float = 0.13, l2: float = 1e-7, symmetric: bool = False, context: bool = True,
                  lr: float = 1e-3, lr_decay: float = 1e-5, clip_value: float = 0.5, batch_size: int = 1024,
@@ -778,13 +780,6 @@ class DanteDetector(Detector):
         return write_checkpoint(path, CHECKPOINT_KIND, manifest, arrays)
 
     @classmethod
-    def load(cls, path) -> "DanteDetector":
-        """Read a checkpoint written by :meth:`save`; a :class:`~ospace_lib.checkpoint.CheckpointError`
-        if it is not one (nothing in it is executed)."""
-        manifest, arrays = read_checkpoint(path, CHECKPOINT_KIND)
-        return cls.from_checkpoint(manifest, arrays, path)
-
-    @classmethod
     def from_checkpoint(cls, manifest: dict, arrays: dict, path="checkpoint") -> "DanteDetector":
         """The detector of a checkpoint's manifest and arrays (as :func:`read_checkpoint` returns them).
 
@@ -795,21 +790,11 @@ class DanteDetector(Detector):
         """
         torch = _torch()
         require(path, manifest, ("params", "features", "state", "thresholds", "history"))
-        params = manifest["params"]
-        if not isinstance(params, dict):
-            raise CheckpointError(f"{path}: params must be a mapping, got {type(params).__name__}")
-        try:
-            det = cls(**params)
-        except (TypeError, ValueError) as e:
-            raise CheckpointError(f"{path}: bad detector parameters ({e})") from None
+        det = build_detector(path, cls, manifest["params"])
         if list(manifest["features"]) != list(FEATURES):
             raise CheckpointError(f"{path}: person features {manifest['features']} are not this release's "
                                   f"{list(FEATURES)}")
-        th = manifest["thresholds"]
-        if (not isinstance(th, dict) or set(th) != set(T_KEYS)
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v <= 1
-                           for v in th.values())):
-            raise CheckpointError(f"{path}: thresholds must be a number in [0, 1] for each of {T_KEYS}, got {th!r}")
+        thresholds = check_thresholds(path, manifest["thresholds"], T_KEYS)
         net = det._new_net()
         state = net.state_dict()
         names = det._state_names()
@@ -835,7 +820,7 @@ class DanteDetector(Detector):
         net.load_state_dict(new)
         net.eval()
         det.net_ = net
-        det.thresholds_ = {T: float(v) for T, v in th.items()}
+        det.thresholds_ = thresholds
         det.T = manifest.get("T", "2/3")
         det.history = manifest["history"]
         return det

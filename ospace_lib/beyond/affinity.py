@@ -28,7 +28,7 @@ from typing import Sequence
 import numpy as np
 
 from ..baselines.gcff import GCFF, _split_segments
-from ..checkpoint import CheckpointError, read_checkpoint, register_kind, require, write_checkpoint
+from ..checkpoint import CheckpointError, build_detector, check_thresholds, register_kind, require, write_checkpoint
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..validation import check_positions
 from ..groups import labels_to_groups
@@ -455,6 +455,8 @@ class AffinityDetector(Detector):
         :func:`~ospace_lib.beyond.adapt.fit_calibration`); None for the trees' own.
     """
 
+    CHECKPOINT_KIND = CHECKPOINT_KIND
+
     def __init__(self, max_iter: int = 200, learning_rate: float = 0.1, stride: float = 0.7,
                  gcff_grid=GCFF_GRID, gcff_iter: int = 10, seed: int = 0):
         self.max_iter = int(max_iter)
@@ -754,33 +756,20 @@ class AffinityDetector(Detector):
         return FEATURES[: len(FEATURES) - len(GCFF_GRID)] + tuple(f"gcff_{s}_{m}" for s, m in self.gcff_grid)
 
     @classmethod
-    def load(cls, path) -> "AffinityDetector":
-        """Read a checkpoint written by :meth:`save`; a :class:`~ospace_lib.checkpoint.CheckpointError`
-        if it is not one (nothing in it is executed)."""
-        manifest, arrays = read_checkpoint(path, CHECKPOINT_KIND)
-        return cls.from_checkpoint(manifest, arrays, path)
-
-    @classmethod
     def from_checkpoint(cls, manifest: dict, arrays: dict, path="checkpoint") -> "AffinityDetector":
         """The detector of a checkpoint's manifest and arrays (as :func:`read_checkpoint` returns them)."""
         require(path, manifest, ("params", "features", "thresholds", "forest", "history"))
-        try:
-            det = cls(**manifest["params"])
-        except (TypeError, ValueError) as e:
-            raise CheckpointError(f"{path}: bad detector parameters ({e})") from None
+        det = build_detector(path, cls, manifest["params"])
         if list(manifest["features"]) != list(det.feature_names):
             raise CheckpointError(f"{path}: pair features {manifest['features']} are not this release's "
                                   f"{list(det.feature_names)}")
-        th = manifest["thresholds"]
-        if (not isinstance(th, dict) or set(th) != set(T_KEYS)
-                or not all(isinstance(v, (int, float)) and 0 <= v <= 1 for v in th.values())):
-            raise CheckpointError(f"{path}: thresholds must be a probability for each of {T_KEYS}, got {th!r}")
+        thresholds = check_thresholds(path, manifest["thresholds"], T_KEYS)
         try:
             det._forest = _Forest.from_arrays(arrays, manifest["forest"].get("depth"),
                                               manifest["forest"].get("baseline"), len(det.feature_names), str(path))
         except (KeyError, TypeError, ValueError) as e:
             raise CheckpointError(str(e) if str(path) in str(e) else f"{path}: bad tree arrays ({e})") from None
-        det.thresholds_ = {T: float(v) for T, v in th.items()}
+        det.thresholds_ = thresholds
         det.T = manifest.get("T", "2/3")
         det.history = manifest["history"]
         cal = manifest.get("calibration")
