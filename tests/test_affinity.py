@@ -170,3 +170,23 @@ def test_flat_forest_matches_sklearn(small_affinity, cocktail):
     assert 0.0 <= p[0] < 0.5
     with pytest.raises(ValueError, match="finite"):
         small_affinity._forest.predict_proba1(np.full_like(far, np.nan))
+
+
+def test_both_tree_walks_reach_the_same_leaves(cocktail):
+    """A small frame descends in numpy, a large one with the compiled walker: the same
+    leaves for every row, so the same probabilities bit for bit, whichever is used."""
+    import copy
+
+    import ospace_lib
+
+    forest = ospace_lib.pretrained()._forest
+    X = np.vstack([pair_features(f.xy, f.yaw)[0] for f in cocktail.frames[::20]])
+    small = copy.copy(forest)
+    small.SMALL_WALK = 10 ** 9                    # always numpy
+    big = copy.copy(forest)
+    big.SMALL_WALK = -1                           # always the walker (where scikit-learn has it)
+    assert np.array_equal(small.leaves(X), big.leaves(X))
+    assert np.array_equal(small.predict_proba1(X), big.predict_proba1(X))
+    one = X[:15]                                  # one frame of six people takes the numpy walk
+    assert len(one) * len(forest.roots) <= forest.SMALL_WALK
+    assert np.array_equal(forest.leaves(one), big.leaves(one))

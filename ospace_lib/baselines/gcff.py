@@ -109,11 +109,10 @@ _MAX_CYCLES = 1000
 #: First guess of the neighbourhoods: people whose o-space proposals are closer than
 #: ``REACH_FACTOR * sqrt(mdl)`` share one (see "Neighbourhoods" in the module docstring).
 REACH_FACTOR = 1.5
-#: Up to this many people a frame that is one neighbourhood runs :meth:`GCFF._segment`'s
-#: whole-frame code; larger ones run the lockstep code, which only tests visibility
-#: among the people near each label (the same numbers) and solves all the settings of
-#: a call at once (so it is the faster even for a handful of people: 0, always).
-_SMALL_FRAME = 0
+#: Up to this many people every setting is solved on the whole frame, all settings in
+#: one lockstep pass, without splitting or certifying (the same partitions: nothing is
+#: split); larger frames are split into neighbourhoods first.
+_SMALL_FRAME = 12
 #: Problems larger than this find the people near a label by bisection (see :func:`_expand`).
 _SCAN_ALL = 24
 
@@ -705,14 +704,15 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
         i, j, _ = close_pairs(prop, reach_factor * np.sqrt(h))
         comps.append(components(P, i, j))
     QX, QY = pos[:, 0].copy(), pos[:, 1].copy()
-    # one neighbourhood in a small frame: the whole-frame code, fewer numpy calls
-    whole = [s for s in range(S) if comps[s].max() == 0 and P <= _SMALL_FRAME]
+    if P <= _SMALL_FRAME:
+        # a small frame: every setting solved on the whole frame (nothing split, nothing to
+        # certify), all of them in one lockstep pass, fewer numpy calls than splitting
+        seg, _, _ = _run_problems([(s, np.arange(P), hs[s]) for s in range(S)], PX, PY, QX, QY, max_iter, P)
+        return [np.asarray(a, dtype=np.int64) for a in seg]
     solved = [{} for _ in range(S)]  # tuple(members) -> (labels, history, held)
     while True:
         todo = []
         for s in range(S):
-            if s in whole:
-                continue
             for c in range(int(comps[s].max()) + 1):
                 m = np.flatnonzero(comps[s] == c)
                 if len(m) >= 2 and tuple(m) not in solved[s]:
@@ -723,7 +723,7 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
                 solved[s][tuple(m)] = (a, b, c)
         merged = False
         for s in range(S):
-            if s in whole or comps[s].max() == 0:
+            if comps[s].max() == 0:
                 continue  # nothing split, nothing to certify
             new = _certify(s, comps[s], solved[s], PX, PY, hs[s])
             if new is not None:
@@ -733,10 +733,6 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
             break
     out = []
     for s in range(S):
-        if s in whole:
-            stride, mdl = settings[s]
-            out.append(GCFF(stride, mdl, max_iter, split=False)._segment(xy, yaw))
-            continue
         lab = np.empty(P, dtype=np.int64)
         nxt = 0
         for c in range(int(comps[s].max()) + 1):

@@ -337,16 +337,21 @@ class _Forest:
         with np.errstate(over="ignore"):  # exp overflows to inf for very negative raw scores: p = 0
             return 1.0 / (1.0 + np.exp(-raw))
 
+    #: Below this many (row, tree) descents, numpy's level-by-level walk beats calling
+    #: the compiled walker once a tree (about 10 us a call): a frame of a few people.
+    SMALL_WALK = 6000
+
     def leaves(self, X) -> np.ndarray:
         """The leaf (global node index) each row of ``X`` reaches in each tree, (n, trees).
 
-        Descends with scikit-learn's compiled tree walker where it is there (a tree's
-        nodes handed over as its predictor records, each leaf's "value" being the leaf's
-        own index, so the walk returns which leaf, not what it holds), else level by
-        level in numpy; both take ``x <= threshold`` to the left, so the leaves, and the
-        probabilities summed from them, are the same bits either way."""
+        Small inputs descend level by level in numpy (all trees together, the deeper
+        trees only as long as they need); larger ones with scikit-learn's compiled tree
+        walker where it is there (a tree's nodes handed over as its predictor records,
+        each leaf's "value" being the leaf's own index, so the walk returns which leaf,
+        not what it holds). Both take ``x <= threshold`` to the left, so the leaves, and
+        the probabilities summed from them, are the same bits either way."""
         n, F = X.shape
-        walkers = self._walkers()
+        walkers = self._walkers() if n * len(self.roots) > self.SMALL_WALK else None
         if walkers is not None and n:
             walk, trees, empty, fmap = walkers
             out = np.empty(n)
@@ -355,13 +360,38 @@ class _Forest:
                 walk(nodes, X, empty, empty, fmap, 1, out)
                 node[:, t] = out
             return node
+        order, roots, active, child = self._levels()
         flat = X.reshape(-1)
         offset = (np.arange(n) * F)[:, None]
-        node = np.broadcast_to(self.roots, (n, len(self.roots))).copy()
-        for _ in range(self.depth):
-            go_right = flat[offset + self.feature[node]] > self.threshold[node]
-            node = np.where(go_right, self.right[node], self.left[node])
-        return node
+        node = np.tile(roots, (n, 1))
+        for k in active:  # level L: the k trees deeper than L (deepest first)
+            c = node[:, :k]
+            node[:, :k] = child[2 * c + (flat[offset + self.feature[c]] > self.threshold[c])]
+        out = np.empty_like(node)
+        out[:, order] = node
+        return out
+
+    def _levels(self):
+        """The trees deepest first, their roots, how many are deeper than each level, and
+        each node's two children side by side (for the numpy walk)."""
+        cached = getattr(self, "_level_cache", None)
+        if cached is None:
+            left, right = self.left.tolist(), self.right.tolist()
+            tree_depth = []
+            for r in self.roots.tolist():
+                deepest, stack = 0, [(r, 0)]
+                while stack:
+                    a, d = stack.pop()
+                    deepest = max(deepest, d)
+                    if left[a] != a and d < self.depth:  # a leaf points to itself
+                        stack += [(left[a], d + 1), (right[a], d + 1)]
+                tree_depth.append(deepest)
+            tree_depth = np.asarray(tree_depth, dtype=np.int64)
+            order = np.argsort(-tree_depth, kind="stable")
+            active = [int(np.count_nonzero(tree_depth > L)) for L in range(int(tree_depth.max(initial=0)))]
+            child = np.stack([self.left, self.right], axis=1).reshape(-1)
+            cached = self._level_cache = (order, self.roots[order], active, child)
+        return cached
 
     def _walkers(self):
         cached = getattr(self, "_walker_cache", None)
