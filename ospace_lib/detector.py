@@ -195,7 +195,9 @@ class GroupDetector(Detector):
             "room_encoder": enc, "D": float(self.D), "stride": float(self.stride),
             "decoders": {T: d.params() for T, d in self.decoders.items()}, "T": self.T,
             "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.config.items()},
-            "history": self.history, "max_people": int(self.max_people),
+            # the training's wall-clock seconds are left out: a retrain writes the same bytes
+            "history": {k: v for k, v in self.history.items() if k != "seconds"},
+            "max_people": int(self.max_people),
         }
         return write_checkpoint(path, CHECKPOINT_KIND, manifest, arrays)
 
