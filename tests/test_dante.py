@@ -321,3 +321,27 @@ def test_train_and_predict_from_the_command_line(tmp_path, cocktail):
     assert len(lines) == len(cocktail)
     assert main(["train", "--method", "dante", "--weighted", "--data", "CocktailParty", "--out",
                  str(tmp_path / "x.npz")]) == 2
+
+
+def test_the_committed_report_runs_dante_on_both_protocols_and_files():
+    """reproduce trains DANTE on every fold of both protocols and both Cocktail Party files,
+    scores each on the same 64-frame test block, and reproduces the authors' mean."""
+    from ospace_lib.experiments.dante import FILES, PROTOCOLS, fold_rows
+    from ospace_lib.reference import DANTE_MEAN
+    from ospace_lib.results import load_results
+
+    r = load_results()
+    rows = fold_rows(r)
+    assert rows[0][0].startswith("DANTE (its authors")
+    ours = {(p, f): v for label, p, f, v in rows if label == "DANTE (ours)"}
+    assert len(ours) == len(PROTOCOLS) * len(FILES) == 4
+    for name, _ in FILES:
+        for protocol, _ in PROTOCOLS:
+            for k in range(1, 6):
+                for suffix in ("", "-T1"):
+                    e = r.find("dante" + suffix, f"{protocol}-fold{k}", "test", name)
+                    assert e["frames"] == [64 * (k - 1), 64 * k]
+                    assert 0.0 <= e["threshold"] < 1.0 and e["epoch"] >= 0
+    own = ours[("DANTE's", "DS_utils")]
+    mean = [sum(v[i] for v in own) / 5 for i in (0, 1)]
+    assert all(abs(m - a) <= 0.03 for m, a in zip(mean, DANTE_MEAN)), (mean, DANTE_MEAN)

@@ -38,7 +38,7 @@ def test_markdown_is_made_from_the_json(results):
 def test_schema(results):
     for e in results["experiments"]:
         assert set(e) >= {"name", "method", "dataset", "split", "part", "frames", "pred_file", "T=2/3", "T=1"}
-        assert e["method"] in ("gcff", "model") and e["part"] in ("all", "train", "val", "test")
+        assert e["method"] in ("gcff", "model", "dante") and e["part"] in ("all", "train", "val", "test")
         assert not Path(e["pred_file"]).is_absolute()
     names = {e["name"] for e in results["experiments"]}
     assert "gcff" in names

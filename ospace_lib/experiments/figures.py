@@ -66,6 +66,7 @@ def _test_frames(path, det, hms):
 def _folds(path, results):
     import matplotlib.pyplot as plt
 
+    from ..reference import DANTE_FOLDS
     from ..results import Results
 
     r = Results(results["experiments"])
@@ -78,17 +79,22 @@ def _folds(path, results):
         except KeyError:
             return None
 
-    series = [("paper model", "paper-unweighted"), ("GCFF", "gcff")]
+    series = [("paper model", "paper-unweighted"), ("GCFF", "gcff"), ("DANTE (ours)", "dante")]
     series += [(n, n) for n in sorted({e["name"] for e in ex if e["name"].startswith("beyond-")
                                        and not e["name"].endswith("-T1")})]
     series = [s for s in series if f1(s[1], 1, "T=2/3") is not None and f1(s[1], 1, "T=1") is not None]
     if not series:
         return
+    # DANTE's authors' saved results (DS_utils file, their protocol): quoted, not run here
+    series.append(("DANTE (authors' saved results)", None))
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.2), sharey=True)
     w = 0.8 / len(series)
     for ax, T in zip(axes, ("T=2/3", "T=1")):
         for j, (label, name) in enumerate(series):
-            vals = [f1(name, k, T) for k in range(1, 6)]
+            if name is None:
+                vals = [f[0 if T == "T=2/3" else 1] for f in DANTE_FOLDS]
+            else:
+                vals = [f1(name, k, T) for k in range(1, 6)]
             ax.bar(np.arange(1, 6) + (j - (len(series) - 1) / 2) * w, vals, w, label=label)
         ax.set_title(f"test F1 per fold, {T}")
         ax.set_xlabel("fold")

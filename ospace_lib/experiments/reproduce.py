@@ -182,6 +182,9 @@ def render_markdown(results: dict) -> str:
     from .beyond import beyond_markdown
 
     lines += beyond_markdown(ex, _find, _fmt)
+    from .dante import dante_markdown
+
+    lines += dante_markdown(ex)
     from .robustness import robustness_markdown
 
     lines += robustness_markdown(results.get("robustness"))
@@ -197,7 +200,7 @@ def render_markdown(results: dict) -> str:
 
 
 def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | None = None, seed: int = 0,
-              models: bool = True, beyond: bool = True) -> dict:
+              models: bool = True, beyond: bool = True, dante: bool = True) -> dict:
     """Run the experiments and write ``results.json``, ``results.md`` and ``preds/``.
 
     Prediction files are recorded relative to ``root`` (default: the working directory).
@@ -218,6 +221,12 @@ def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | Non
         from .beyond import beyond_runs
 
         entries += beyond_runs(out, entry, quick, seed)
+    if dante:
+        from .dante import dante_runs
+
+        t = time.time()
+        entries += dante_runs(out, entry, quick, seed)
+        _log(f"DANTE, 2 files x 2 protocols x 5 folds: {time.time() - t:.0f} s")
     results = {"experiments": entries}
     if beyond:
         from .robustness import robustness_runs

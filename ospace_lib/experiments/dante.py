@@ -1,0 +1,134 @@
+"""DANTE on Cocktail Party's five folds, under both fold protocols and on both files.
+
+``reproduce`` trains :class:`~ospace_lib.baselines.dante.DanteDetector` (default
+hyper-parameters, one seed) on every fold of
+
+* both protocols: ours (``cv5``: validation is the block after the test block) and
+  DANTE's (``cv5-dante``: validation sandwiches the test block; see
+  :func:`~ospace_lib.experiments.splits.dante_folds`), each keeping the epoch with the best
+  validation F1 at T=1 and tuning one cohesion threshold per T on validation frames;
+* both Cocktail Party files: the GCFF ``.mat`` (``CocktailParty``, every other row of
+  the report) and the DS_utils text file (``dsutils/CocktailParty``, the one DANTE's
+  authors read; the same people and groups, orientations that differ for many people).
+
+The test blocks are the same 64 frames under both protocols, so every row of the table
+is scored on the same frames. GCFF (Cocktail Party's published setting) is run on the
+DS_utils file too, and the put-forward pair model is trained under DANTE's protocol
+as well, so that the comparison with DANTE is like for like.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from ..datasets import load_dataset
+from ..predictions import write_predictions
+from ..reference import DANTE_FOLDS, DANTE_MEAN
+from .splits import part_frames, split_parts
+
+__all__ = ["dante_runs", "dante_markdown", "FILES", "PROTOCOLS"]
+
+#: The two Cocktail Party files: (dataset name, how the report calls it).
+FILES = (("CocktailParty", "GCFF .mat"), ("dsutils/CocktailParty", "DS_utils"))
+#: The two fold protocols: (split prefix, how the report calls it).
+PROTOCOLS = (("cv5", "ours: validation the next block"), ("cv5-dante", "DANTE's: validation around the test block"))
+#: Cocktail Party's published GCFF setting, used on the DS_utils file (which has none).
+CP_GCFF = {"stride": 0.7, "mdl": 3.0}
+
+
+def _log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _slug(name: str) -> str:
+    return name.replace("/", "-")
+
+
+def dante_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
+    """Train and score DANTE on 2 files x 2 protocols x 5 folds; GCFF on the DS_utils file.
+
+    ``entry`` makes a results.json entry from a written prediction file (see reproduce).
+    ``quick`` trains two epochs a fold (for tests)."""
+    from ..baselines.dante import DanteDetector
+    from ..baselines.gcff import GCFF
+
+    entries = []
+    for name, _ in FILES:
+        ds = load_dataset(name)
+        if name != "CocktailParty":  # the .mat file's GCFF entries come from reproduce's GCFF step
+            pred = out / "preds" / f"gcff-{_slug(name)}.jsonl"
+            write_predictions(pred, ds.frames, GCFF(**CP_GCFF).predict_frames(ds.frames))
+            entries.append(entry("gcff", "gcff", name, "all", "all", slice(None), pred))
+            for k in range(1, 6):
+                sl = split_parts(len(ds), f"cv5-fold{k}")["test"]
+                entries.append(entry("gcff", "gcff", name, f"cv5-fold{k}", "test", sl, pred))
+        for protocol, _ in PROTOCOLS:
+            for k in range(1, 6):
+                t = time.time()
+                split = f"{protocol}-fold{k}"
+                p = split_parts(len(ds), split)
+                det = DanteDetector(seed=seed, **({"max_epochs": 2} if quick else {}))
+                det.fit(part_frames(ds, p["train"]), part_frames(ds, p["val"]))
+                for T, suffix in (("2/3", ""), ("1", "-T1")):
+                    pred = out / "preds" / f"dante{suffix}-{split}-{_slug(name)}.jsonl"
+                    write_predictions(pred, ds.frames, det.predict_frames(ds.frames, T=T))
+                    e = entry("dante" + suffix, "dante", name, split, "test", p["test"], pred)
+                    e.update(tuned_for=f"T={T}", threshold=det.thresholds_[T],
+                             epoch=det.history["best_epoch"], seconds=round(time.time() - t, 1))
+                    entries.append(e)
+                _log(f"DANTE {name} {split}: {time.time() - t:.0f} s")
+    return entries
+
+
+def _fold_means(r, name, prefix, dataset):
+    """Per-fold test F1 (T=2/3, T=1) of ``name`` under a protocol, or None if missing."""
+    try:
+        return [(r.f1(name, "2/3", f"{prefix}-fold{k}", "test", dataset),
+                 r.f1(name, "1", f"{prefix}-fold{k}", "test", dataset)) for k in range(1, 6)]
+    except KeyError:
+        return None
+
+
+def fold_rows(results) -> list:
+    """The rows of the five-fold comparison: (label, protocol, file, [(F1 2/3, F1 1)] * 5).
+
+    The first row is DANTE's authors' saved results (quoted, not run here)."""
+    from ..results import Results
+
+    r = results if isinstance(results, Results) else Results(results["experiments"])
+    rows = [("DANTE (its authors' saved results)", "DANTE's", "DS_utils", list(DANTE_FOLDS))]
+    for name, label in (("dante", "DANTE (ours)"), ("beyond-affinity", "pair model (put forward)"),
+                        ("beyond-affinity-no-scenes", "pair model, no synthetic scenes"),
+                        ("paper-unweighted", "paper's model"), ("gcff", "GCFF")):
+        for prefix, plabel in PROTOCOLS:
+            for ds, flabel in FILES:
+                if name == "gcff" and prefix != "cv5":
+                    continue  # GCFF learns nothing: one row per file
+                v = _fold_means(r, name, prefix, ds)
+                if v is not None:
+                    rows.append((label, "—" if name == "gcff" else plabel.split(":")[0], flabel, v))
+    return rows
+
+
+def dante_markdown(ex) -> list:
+    """The report's section: every row of :func:`fold_rows`, fold by fold and the mean."""
+    rows = fold_rows({"experiments": ex})
+    if len(rows) < 2 or not any(lbl == "DANTE (ours)" for lbl, *_ in rows):
+        return []
+    lines = ["## DANTE and the five folds, both protocols, both files", "",
+             "Every row is scored on the same five test blocks of 64 frames (F1 at T=2/3 / T=1; each T "
+             "with its own cut tuned on validation frames). Protocols: ours, validation the block after "
+             "the test block; DANTE's, validation the 32 frames on each side of it (64 on one side for "
+             "the first and last fold), the epoch kept by validation F1 at T=1. Files: the GCFF `.mat` "
+             "and the DS_utils text file DANTE's authors read (same groups, orientations differ for many "
+             "people). The first row is quoted from the authors' saved results, not run here.", "",
+             "| method | protocol | file | " + " | ".join(f"fold {k}" for k in range(1, 6)) + " | mean |",
+             "|---|---|---|" + "---|" * 6]
+    for label, protocol, file, v in rows:
+        m = (sum(a for a, _ in v) / 5, sum(b for _, b in v) / 5)
+        cells = " | ".join(f"{a:.3f} / {b:.3f}" for a, b in v)
+        lines.append(f"| {label} | {protocol} | {file} | {cells} | **{m[0]:.3f} / {m[1]:.3f}** |")
+    lines += ["", f"DANTE's authors' mean is {DANTE_MEAN[0]:.3f} / {DANTE_MEAN[1]:.3f}.", ""]
+    return lines
