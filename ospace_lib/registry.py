@@ -79,17 +79,20 @@ class Weights:
 WEIGHTS = {
     "affinity": Weights(
         name="affinity", file="affinity.npz", kind="ospace-affinity",
-        sha256="55cee8144f4f8c96e4e2b1b1e7e1e24ac72b99133eaef54718bb0e2737eb75df",
-        trained_on=_TRAINED_ON,
-        f1={"CocktailParty seq80 test": {"2/3": 0.977, "1": 0.789},
-            "CoffeeBreak/Seq1 seq80 test": {"2/3": 0.782, "1": 0.483},
-            "CoffeeBreak/Seq2 seq80 test": {"2/3": 0.963, "1": 0.923},
-            "SALSA seq80 test": {"2/3": 0.851, "1": 0.690}},
+        sha256="e828d3a993ae4bc374c3e463562b7971ab7dbe1212417509392a0a0ebe84ef45",
+        trained_on=_TRAINED_ON.replace("; tuned", ", and 200 synthetic f-formation scenes "
+                                       "(ospace_lib.beyond.scenes, seed 1); tuned"),
+        f1={"CocktailParty seq80 test": {"2/3": 0.976, "1": 0.812},
+            "CoffeeBreak/Seq1 seq80 test": {"2/3": 0.583, "1": 0.400},
+            "CoffeeBreak/Seq2 seq80 test": {"2/3": 0.963, "1": 0.922},
+            "SALSA seq80 test": {"2/3": 0.847, "1": 0.694}},
         description="The detector put forward (beyond-affinity): gradient-boosted trees score every pair of "
-                    "people, average linkage cuts them into groups. Any room, any floor frame; no room map."),
+                    "people, average linkage cuts them into groups. Any room, any floor frame; no room map. "
+                    "In a new room: det.calibrate(frames) picks the cut from unlabelled frames, "
+                    "det.adapt(frames) from a few labelled ones (both return a new detector)."),
     "anyroom": Weights(
         name="anyroom", file="anyroom.npz", kind="ospace-heatmap",
-        sha256="60c4815ea2ec7f55e7c5a8fec42272ce1c052d783c59fc87d03a7c27e03b54f9",
+        sha256="5d97730dd6e13b7ebcfd8d988117fcbc714a096a0fa505d0709a5ad276d5fb4d",
         trained_on=_TRAINED_ON,
         f1={"CocktailParty seq80 test": {"2/3": 0.802, "1": 0.453},
             "CoffeeBreak/Seq1 seq80 test": {"2/3": 0.377, "1": 0.215},
@@ -118,7 +121,7 @@ def load(path):
     return load_any(path)
 
 
-def pretrained(name: str = "affinity", *, T=None):
+def pretrained(name: str = "affinity", *, T=None, calibrate_on=None):
     """A committed detector, its file checked against the registry first.
 
     Parameters
@@ -127,11 +130,22 @@ def pretrained(name: str = "affinity", *, T=None):
         See :data:`WEIGHTS`. ``"affinity"`` (default) is the detector put forward.
     T : {"2/3", "1"}, optional
         The match threshold its decisions should be tuned for (default ``"2/3"``).
+    calibrate_on : sequence of Frame, optional
+        Frames of the room the detector will work in, labels not needed: its cuts are
+        then chosen from them (``det.calibrate(frames)``, the label-free rule that beat
+        the trained cut when each dataset was left out of training: mean F1 0.815 / 0.566
+        against 0.805 / 0.536). Without them the cuts are those tuned on the training
+        datasets' validation frames. Deterministic either way.
     """
     if name not in WEIGHTS:
         raise ValueError(f"no pretrained detector {name!r}; have {sorted(WEIGHTS)}")
     w = WEIGHTS[name]
     det = load(w.verify())
+    if calibrate_on is not None:
+        if not hasattr(det, "calibrate"):
+            raise ValueError(f"calibrate_on: the pretrained detector {name!r} has no cut to calibrate "
+                             "(only 'affinity' does)")
+        det = det.calibrate(calibrate_on)
     if T is not None:
         det.T = T
     return det

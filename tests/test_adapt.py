@@ -123,6 +123,16 @@ def test_the_label_free_rule_is_a_pure_function_of_unlabelled_frames(load_named)
         assert table[chosen[T]][T] == max(v[T] for v in table.values())
 
 
+def test_pretrained_calibrates_on_a_room_s_frames_when_given_them(load_named):
+    frames = load_named("CoffeeBreak/Seq1").frames[:12]
+    a = ospace_lib.pretrained(calibrate_on=frames, T="1")
+    b = ospace_lib.pretrained().calibrate(frames)
+    assert a.thresholds_ == b.thresholds_ and a.T == "1"
+    assert ospace_lib.pretrained().thresholds_ != a.thresholds_ or a.history.get("calibrated")
+    with pytest.raises(ValueError, match="no cut to calibrate"):
+        ospace_lib.pretrained("anyroom", calibrate_on=frames)
+
+
 def test_calibrate_finds_the_room_s_cut_and_keeps_the_contract(cp_only, load_named):
     ds = load_named("CoffeeBreak/Seq2")
     cal = cp_only.calibrate(ds.frames)

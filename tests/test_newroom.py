@@ -85,8 +85,6 @@ def test_the_committed_report_has_the_protocol():
 
     results = json.loads((Path(__file__).resolve().parents[1] / "reports" / "results.json").read_text())
     ex = results["experiments"]
-    if not any(e["name"].startswith("beyond-newroom") for e in ex):
-        pytest.skip("reports/results.json predates the new-room protocol (run make reproduce)")
     for d in ("CocktailParty", "CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA"):
         for k in KS:
             assert find(ex, name=f"beyond-newroom-k{k}", dataset=d, split="newroom")

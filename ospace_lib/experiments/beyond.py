@@ -23,11 +23,11 @@ import time
 from pathlib import Path
 
 from ..datasets import load_dataset
-from .splits import dataset_room_image, split_parts
+from .splits import dataset_room_image, part_frames, split_parts
 from ..predictions import write_predictions
 from ..reference import DANTE_MEAN, FOLD_TARGET
 
-__all__ = ["beyond_runs", "beyond_markdown", "build_pretrained", "OTHER_DATASETS", "PUT_FORWARD"]
+__all__ = ["beyond_runs", "beyond_markdown", "build_pretrained", "OTHER_DATASETS", "PUT_FORWARD", "NO_SCENES"]
 
 OTHER_DATASETS = ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA")
 ALL_DATASETS = ("CocktailParty",) + OTHER_DATASETS
@@ -35,17 +35,18 @@ ALL_DATASETS = ("CocktailParty",) + OTHER_DATASETS
 HEATMAP_ANYROOM = "beyond-anyroom"
 #: The detector put forward: learned pair affinities (:mod:`ospace_lib.affinity`).
 PUT_FORWARD = "beyond-affinity"
+#: The put-forward recipe without the synthetic scenes (trained on the folds only).
+NO_SCENES = "beyond-affinity-no-scenes"
 #: SALSA's frames are 3 s apart and 18 people strong: every third one keeps training short.
 SALSA_STEP = 3
 LODO = {"CocktailParty": ("CocktailParty",), "CoffeeBreak": ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2"),
         "SALSA": ("SALSA",)}
 #: Synthetic f-formation scenes (:mod:`ospace_lib.beyond.scenes`, default parameters) added to
-#: every training set of the put-forward pair model, and their seed. 200 were measured
-#: to raise the leave-one-dataset-out zero-shot mean (0.718 / 0.474 without them, 0.805 /
-#: 0.536 with them), but the committed checkpoint and the reports have not been rebuilt
-#: with them yet: until they are, the put-forward model trains without (0), so that
-#: ``pretrain`` and ``make reproduce`` rebuild the registered checkpoint byte for byte.
-SYNTHETIC_SCENES = 0
+#: every training set of the put-forward pair model, and their seed. Chosen by the
+#: leave-one-dataset-out mean (zero-shot 0.718 / 0.474 without them, 0.805 / 0.536 with
+#: them); they also stop ``n_people`` from naming the training dataset. Their cost on
+#: Cocktail Party's own folds is reported beside, as ``beyond-affinity-no-scenes``.
+SYNTHETIC_SCENES = 200
 SCENES_SEED = 1
 
 
@@ -55,10 +56,10 @@ def _log(msg):
 
 def _parts(ds, split="seq80"):
     p = split_parts(len(ds), split)
-    train = [f for sl in p["train"] for f in ds.frames[sl]]
+    train = part_frames(ds, p["train"])
     if ds.name == "SALSA":
         train = train[::SALSA_STEP]
-    return train, list(ds.frames[p["val"]])
+    return train, part_frames(ds, p["val"])
 
 
 def _write_groups(groups_for, ds, name, split, out, entry, parts_to_score, extra=lambda T: {}):
@@ -130,8 +131,7 @@ def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
 
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     det = AffinityDetector(seed=seed).fit(*_pair_training(data))
-    if SYNTHETIC_SCENES:
-        det.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
+    det.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
     return det.save(WEIGHTS["affinity"].path if path is None else path)
 
 
@@ -197,11 +197,13 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
     stamp("beyond-affinity-real seq80", t)
 
     # --- the put-forward model: every dataset's training frames and synthetic scenes ----
-    for split in ["seq80"] + [f"cv5-fold{k}" for k in range(1, 6)]:
+    # (DANTE's protocol too: its validation blocks sandwich the test block, so only the test is scored)
+    for split in ["seq80"] + [f"cv5{p}-fold{k}" for p in ("", "-dante") for k in range(1, 6)]:
         t = time.time()
         aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pair_training(data, cp_split=split), cache=cache)
         sp = split_parts(len(cp), split)
-        parts = seq_parts if split == "seq80" else [("val", sp["val"]), ("test", sp["test"])]
+        parts = (seq_parts if split == "seq80" else [("test", sp["test"])] if "dante" in split
+                 else [("val", sp["val"]), ("test", sp["test"])])
         entries += _write_affinity(aff, cp, PUT_FORWARD, split, out, entry, parts, cache)
         if split == "seq80":
             for n in OTHER_DATASETS:
@@ -209,10 +211,15 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
                 entries += _write_affinity(aff, data[n], PUT_FORWARD, "seq80", out, entry,
                                            [("val", q["val"]), ("test", q["test"])], cache)
             if not quick:
-                if SYNTHETIC_SCENES:
-                    aff.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
+                aff.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
                 aff.save(WEIGHTS["affinity"].path)
         stamp(f"{PUT_FORWARD} {split}", t)
+        if split != "seq80":  # what the synthetic scenes cost on Cocktail Party's own folds
+            t = time.time()
+            aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pair_training(data, cp_split=split, scenes=0),
+                                                            cache=cache)
+            entries += _write_affinity(aff, cp, NO_SCENES, split, out, entry, parts, cache)
+            stamp(f"{NO_SCENES} {split}", t)
 
     # --- GCFF on SALSA: stride and mdl tuned on its training frames ----------------------
     t = time.time()
@@ -263,7 +270,7 @@ def beyond_markdown(ex, find, fmt) -> list:
             HEATMAP_ANYROOM: "+ the training frames of Coffee Break and SALSA (one heatmap for every room)",
             "beyond-affinity-geometry": "no heatmap: pair affinities from geometry alone, average-linkage groups, every dataset",
             "beyond-affinity-real": "+ GCFF's co-memberships over a grid of its parameters as pair features",
-            PUT_FORWARD: "+ GCFF's co-memberships over a grid of its parameters as pair features (put forward)",
+            PUT_FORWARD: f"+ {SYNTHETIC_SCENES} synthetic f-formation scenes in training (put forward)",
             "gcff": "GCFF, published parameters"}
     for name, desc in what.items():
         v = both(name, dataset="CocktailParty", split="seq80", part="val")
@@ -279,21 +286,25 @@ def beyond_markdown(ex, find, fmt) -> list:
                   f"({g[0]['T=2/3']['f1']:.3f} / {g[1]['T=1']['f1']:.3f}). Measured: "
                   f"{m[0]['T=2/3']['f1']:.3f} / {m[1]['T=1']['f1']:.3f} -> " + ("met." if ok else "not met.")]
     lines += ["", f"### `{PUT_FORWARD}` on five sequential folds of Cocktail Party (test F1)", "",
-              "| fold | model T=2/3 | model T=1 | GCFF T=2/3 | GCFF T=1 |", "|---|---|---|---|---|"]
+              f"`{NO_SCENES}`: the same recipe without the synthetic scenes.", "",
+              "| fold | model T=2/3 | model T=1 | no scenes T=2/3 | no scenes T=1 | GCFF T=2/3 | GCFF T=1 |",
+              "|---|---|---|---|---|---|---|"]
     rows = []
     for k in range(1, 6):
         m = both(PUT_FORWARD, dataset="CocktailParty", split=f"cv5-fold{k}", part="test")
+        n = both(NO_SCENES, dataset="CocktailParty", split=f"cv5-fold{k}", part="test")
         g = find(ex, name="gcff", dataset="CocktailParty", split=f"cv5-fold{k}", part="test")
-        if all(m) and g:
-            rows.append((m[0]["T=2/3"]["f1"], m[1]["T=1"]["f1"], g["T=2/3"]["f1"], g["T=1"]["f1"]))
+        if all(m) and all(n) and g:
+            rows.append((m[0]["T=2/3"]["f1"], m[1]["T=1"]["f1"], n[0]["T=2/3"]["f1"], n[1]["T=1"]["f1"],
+                         g["T=2/3"]["f1"], g["T=1"]["f1"]))
             lines.append(f"| {k} | " + " | ".join(f"{v:.3f}" for v in rows[-1]) + " |")
     if rows:
-        mean = [sum(r[i] for r in rows) / len(rows) for i in range(4)]
+        mean = [sum(r[i] for r in rows) / len(rows) for i in range(6)]
         lines.append("| mean | " + " | ".join(f"{v:.3f}" for v in mean) + " |")
         t23, t1 = FOLD_TARGET["T=2/3"], FOLD_TARGET["T=1"]
         lines += ["", f"Targets: mean F1 at least {t23:.2f} (T=2/3) and {t1:.2f} (T=1); DANTE's authors' saved "
-                  f"results average {DANTE_MEAN[0]:.3f} / {DANTE_MEAN[1]:.3f} over their five folds (their "
-                  f"protocol, not these folds). Measured: {mean[0]:.3f} / {mean[1]:.3f} -> "
+                  f"results average {DANTE_MEAN[0]:.3f} / {DANTE_MEAN[1]:.3f} over the same five test blocks (their "
+                  f"protocol and file; the DANTE section below runs both protocols). Measured: {mean[0]:.3f} / {mean[1]:.3f} -> "
                   + ("met." if mean[0] >= t23 and mean[1] >= t1 else "not met."), ""]
     lines += ["### One model for every room: test parts (sequential 80/10/10 of each dataset)", "",
               "| dataset | model | model T=2/3 | model T=1 | GCFF T=2/3 | GCFF T=1 | GCFF parameters |",
