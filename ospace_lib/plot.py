@@ -14,6 +14,10 @@ same everywhere:
 proposals, the model's heatmap and candidates, and the groups of the model and of GCFF for
 one arrangement of people, as plain data, then drawn. They run without a widget, so they are
 tested like any other function.
+
+:func:`draw_track_timeline` draws :class:`~ospace_lib.tracking.GroupTracker` output over
+time: one row per person, a bar wherever the person is in a group, coloured and labelled
+by the group's id.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["GREY", "group_colours", "draw_room", "draw_heatmap", "draw_frame", "draw_people",
-           "SceneState", "scene_state", "draw_scene", "explorer"]
+           "SceneState", "scene_state", "draw_scene", "explorer", "draw_track_timeline"]
 
 #: The colour of people alone (RGBA).
 GREY = (0.6, 0.6, 0.6, 1.0)
@@ -266,3 +270,56 @@ def explorer(frames, model, gcff, extent=None, figsize=(10, 4.6)):  # pragma: no
     pick.observe(load_frame, names="value")
     load_frame()
     return box
+
+
+def draw_track_timeline(ax, tracked, times=None, min_run: int = 1, label_every: float = 0.0):
+    """A timeline of tracked groups: person ids up the y axis, time along x.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    tracked : sequence of :class:`~ospace_lib.tracking.TrackedFrame`
+        In time order.
+    times : sequence of float, optional
+        Each frame's time (seconds, say); default the frame index.
+    min_run : int, default 1
+        Bars shorter than this many frames are not labelled.
+    label_every : float, default 0
+        Label a bar with its group id at its start (and again every ``label_every`` time
+        units along it when > 0).
+
+    Returns
+    -------
+    dict
+        ``{group id: colour}`` of the ids drawn (the same id, the same colour).
+    """
+    import matplotlib.pyplot as plt
+
+    times = np.arange(len(tracked), dtype=float) if times is None else np.asarray(times, dtype=float)
+    step = float(np.median(np.diff(times))) if len(times) > 1 else 1.0
+    runs = {}  # (person, group id) -> list of [start index, end index]
+    for t, fr in enumerate(tracked):
+        for g in fr.groups:
+            for p in g.members:
+                r = runs.setdefault((p, g.id), [])
+                if r and r[-1][1] == t - 1:
+                    r[-1][1] = t
+                else:
+                    r.append([t, t])
+    people = sorted({p for p, _ in runs})
+    row = {p: k for k, p in enumerate(people)}
+    cmap = plt.get_cmap("tab20")
+    colour = {gid: cmap(k % 20) for k, gid in enumerate(sorted({gid for _, gid in runs}))}
+    for (p, gid), rs in sorted(runs.items()):
+        for a, b in rs:
+            x0, x1 = times[a], times[b] + step
+            ax.barh(row[p], x1 - x0, left=x0, height=0.7, color=colour[gid], linewidth=0)
+            if b - a + 1 >= min_run:
+                marks = [x0] if label_every <= 0 else np.arange(x0, x1 - 0.5 * label_every, label_every)
+                for x in marks:
+                    ax.text(x + 0.2 * step, row[p], str(gid), fontsize=7, va="center", ha="left")
+    ax.set_yticks(range(len(people)))
+    ax.set_yticklabels([str(p) for p in people], fontsize=7)
+    ax.set_ylabel("person")
+    ax.set_xlim(times[0], times[-1] + step if len(times) else 1)
+    return colour

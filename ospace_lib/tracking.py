@@ -22,8 +22,16 @@ the pairs together. A one-frame flicker of the detector then splits no group and
 merges none. Only frames up to ``t`` are used for frame ``t``; ``smooth=0`` (default)
 takes each frame's groups as detected.
 
+**Memory** (``memory=m``, causal): a group that goes missing keeps its id for ``m``
+frames. If a group with the same members (Jaccard overlap at least ``min_overlap``)
+comes back within them, it takes the old id back (with ``joined``/``left`` for the
+members that changed) instead of being ``formed`` anew; ``dissolved`` is announced once
+the group has been missing ``m`` frames. The groups of each frame stay the detector's
+(memory changes ids and events, never who is in which group), so F1 on any frame is the
+per-frame detector's.
+
 The command line: ``python -m ospace_lib track --data CocktailParty --out track.jsonl
-[--smooth N] [--annotated-only]`` writes one JSON line per frame,
+[--smooth N] [--memory M] [--annotated-only]`` writes one JSON line per frame,
 ``{"timestamp": ..., "groups": [{"id": 3, "members": [ids...]}, ...], "events": [...]}``.
 """
 
@@ -86,12 +94,15 @@ class GroupTracker:
         ``n // 2 + 1``.
     min_overlap : float, default 0.5
         Smallest Jaccard overlap of members for a group to keep a previous group's id.
+    memory : int, default 0
+        Frames a missing group keeps its id (and its ``dissolved`` event waits); 0: a
+        group missing for one frame is dissolved.
     T : {"2/3", "1"}, optional
         Passed to the detector.
     """
 
     def __init__(self, detector: Detector, smooth: int = 0, k: int | None = None, min_overlap: float = 0.5,
-                 T=None):
+                 T=None, memory: int = 0):
         if not hasattr(detector, "predict"):
             raise ValueError(f"detector must be a Detector, got {type(detector).__name__}")
         self.detector = detector
@@ -104,12 +115,16 @@ class GroupTracker:
         if not 0 < min_overlap <= 1:
             raise ValueError(f"min_overlap must be in (0, 1], got {min_overlap!r}")
         self.min_overlap = float(min_overlap)
+        if isinstance(memory, bool) or int(memory) != memory or memory < 0:
+            raise ValueError(f"memory must be an integer >= 0, got {memory!r}")
+        self.memory = int(memory)
         self.T = T
         self.reset()
 
     def reset(self) -> None:
         """Forget every frame seen (ids start again from 0)."""
         self._prev = []          # [(id, frozenset members)]
+        self._missing = []       # [(id, frozenset members, frames missing)], memory > 0
         self._next_id = 0
         self._votes = {}         # (a, b) -> deque of 0/1, the detector's word on the pair
         self._state = set()      # pairs (a, b), a < b, together after smoothing
@@ -119,10 +134,22 @@ class GroupTracker:
         """Track one frame (anything with ``ids``, ``xy``, ``yaw``; ``timestamp`` if it has one)."""
         ids = [int(i) for i in np.asarray(frame.ids).reshape(-1)]
         det = self.detector.predict(frame.xy, frame.yaw, T=self.T)
-        groups = [tuple(sorted(ids[p] for p in g)) for g in det.groups]
+        return self.observe(getattr(frame, "timestamp", None), ids,
+                            [tuple(ids[p] for p in g) for g in det.groups])
+
+    def observe(self, timestamp, ids, groups) -> TrackedFrame:
+        """Track one frame whose groups are already known: ``ids``, everyone present
+        (tracker ids), and ``groups``, sequences of those ids (say, another detector's
+        output). :meth:`update` is ``observe`` on the wrapped detector's groups."""
+        ids = [int(i) for i in ids]
+        here = set(ids)
+        groups = [tuple(sorted(int(p) for p in g)) for g in groups]
+        for g in groups:
+            if not set(g) <= here:
+                raise ValueError(f"frame {timestamp!r}: group {list(g)} has people not in the frame's ids")
         if self.smooth > 1:
             groups = self._smoothed(ids, groups)
-        return self._assign(getattr(frame, "timestamp", None), groups)
+        return self._assign(timestamp, groups)
 
     def run(self, frames) -> list:
         """:meth:`update` on each frame in order (a Dataset or a sequence of frames)."""
@@ -181,11 +208,27 @@ class GroupTracker:
                 continue
             taken_prev.add(pi)
             match[ci] = pi
+        # groups missing for fewer than ``memory`` frames: their ids wait for them
+        back = {}
+        if self.memory:
+            cand = []
+            for mi, (gid, pm, _) in enumerate(self._missing):
+                for ci, cm in enumerate(cur):
+                    if ci not in match:
+                        jac = len(pm & cm) / len(pm | cm)
+                        if jac >= self.min_overlap:
+                            cand.append((-jac, -len(pm & cm), gid, ci, mi))
+            taken = set()
+            for _, _, gid, ci, mi in sorted(cand):
+                if mi in taken or ci in match or ci in back:
+                    continue
+                taken.add(mi)
+                back[ci] = mi
         events, out, nxt = [], [], []
         for ci, cm in enumerate(cur):
             members = tuple(sorted(cm))
-            if ci in match:
-                gid, pm = self._prev[match[ci]]
+            if ci in match or ci in back:
+                gid, pm = self._prev[match[ci]] if ci in match else self._missing[back[ci]][:2]
                 for p in sorted(cm - pm):
                     events.append({"type": "joined", "group": gid, "person": p})
                 for p in sorted(pm - cm):
@@ -196,9 +239,19 @@ class GroupTracker:
                 events.append({"type": "formed", "group": gid, "members": list(members)})
             out.append(TrackedGroup(gid, members))
             nxt.append((gid, cm))
+        missing = []
+        for mi, (gid, pm, n) in enumerate(self._missing):
+            if mi not in back.values():
+                missing.append((gid, pm, n + 1))
         for pi, (gid, pm) in enumerate(self._prev):
             if pi not in taken_prev:
+                missing.append((gid, pm, 1))
+        self._missing = []
+        for gid, pm, n in missing:
+            if n > self.memory:
                 events.append({"type": "dissolved", "group": gid, "members": sorted(pm)})
+            else:
+                self._missing.append((gid, pm, n))
         self._prev = nxt
         out.sort(key=lambda g: g.members)
         return TrackedFrame(timestamp, out, events)
@@ -219,9 +272,9 @@ def id_switches(tracked, gap: int = 30) -> int:
     return n
 
 
-def track_records(detector, frames, smooth=0, T=None) -> list:
+def track_records(detector, frames, smooth=0, T=None, memory=0) -> list:
     """The JSON records of :class:`GroupTracker` over ``frames``."""
-    return [fr.record() for fr in GroupTracker(detector, smooth=smooth, T=T).run(frames)]
+    return [fr.record() for fr in GroupTracker(detector, smooth=smooth, T=T, memory=memory).run(frames)]
 
 
 # ---------------------------------------------------------------------- command line
@@ -233,6 +286,8 @@ def add_parser(sub) -> None:
     t.add_argument("--data", required=True, help="dataset name or folder")
     t.add_argument("--out", required=True, help="output .jsonl file")
     t.add_argument("--smooth", type=int, default=0, help="causal smoothing window in frames (0: none)")
+    t.add_argument("--memory", type=int, default=0,
+                   help="frames a missing group keeps its id before it is dissolved (0: none)")
     t.add_argument("--annotated-only", action="store_true", help="only the annotated frames (default: every frame)")
     t.add_argument("--method", default="affinity",
                    help="gcff (the dataset's published setting), or a pretrained name or checkpoint (default: affinity)")
@@ -260,7 +315,7 @@ def cmd_track(args) -> None:
 
     ds = load_dataset(args.data, annotated_only=args.annotated_only, angle=args.angle)
     det = _detector(args.method, ds)
-    tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for)
+    tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", encoding="utf-8") as fh:

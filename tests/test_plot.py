@@ -127,3 +127,24 @@ def test_draw_scene_titles_name_each_methods_groups():
     # redrawing clears the previous picture
     draw_scene(axes, scene_state(f.xy, f.yaw, model, gcff, EXTENT))
     assert len(axes[0].images) == 1
+
+
+def test_draw_track_timeline_one_bar_per_run_coloured_by_group_id():
+    from ospace_lib.plot import draw_track_timeline
+    from ospace_lib.tracking import GroupTracker
+
+    tr = GroupTracker(GCFF(stride=0.7, mdl=3.0))
+    tracked = [tr.observe(t, [1, 2, 3, 4], gs) for t, gs in enumerate(
+        [[(1, 2)], [(1, 2)], [(1, 2, 3)], [(3, 4)], [(3, 4)]])]
+    fig, ax = plt.subplots()
+    colours = draw_track_timeline(ax, tracked, times=np.arange(5) * 0.5)
+    a, b = tracked[0].groups[0].id, tracked[3].groups[0].id
+    assert set(colours) == {a, b} and colours[a] != colours[b]
+    bars = ax.patches
+    # person 1: one run of 3 frames (ids 1 and 2 in a, then 3 joins; 3 and 4 in b)
+    assert len(bars) == 5
+    widths = sorted(round(p.get_width(), 6) for p in bars)
+    assert widths == [0.5, 1.0, 1.0, 1.5, 1.5]
+    assert [t.get_text() for t in ax.texts].count(str(a)) == 3
+    assert [tl.get_text() for tl in ax.get_yticklabels()] == ["1", "2", "3", "4"]
+    plt.close(fig)

@@ -92,16 +92,56 @@ def test_a_one_frame_flicker_is_suppressed_by_smoothing():
     assert any(e["type"] == "dissolved" for fr in late for e in fr.events)
 
 
+def _flicker_frames(gone=1, after=4):
+    """Group (1, 2, 3) together, broken for ``gone`` frames, together again."""
+    A = (0.0, 0.0)
+    broken = [Frame(timestamp=4 + t, ids=[1, 2, 3], xy=[[0, 0], [9, 0], [0, 9]], yaw=[0.0, 1.0, 2.0])
+              for t in range(gone)]
+    return ([_frame(t, [((1, 2, 3), A)]) for t in range(4)] + broken
+            + [_frame(4 + gone + t, [((1, 2, 3), A)]) for t in range(after)])
+
+
+def test_memory_gives_a_returning_group_its_id_back_without_touching_the_groups():
+    frames = _flicker_frames(gone=2)
+    raw = GroupTracker(MODEL).run(frames)
+    kept = GroupTracker(MODEL, memory=2).run(frames)
+    assert [fr.member_groups for fr in kept] == [fr.member_groups for fr in raw]   # the detector's groups
+    assert kept[4].groups == [] and kept[5].groups == []
+    assert len({g.id for fr in kept for g in fr.groups}) == 1 and id_switches(kept) == 0
+    assert id_switches(raw) == 1
+    types = [e["type"] for fr in kept for e in fr.events]
+    assert types == ["formed"]                       # neither dissolved nor formed again
+    # missing longer than the memory: dissolved once the memory runs out, then a new id
+    late = GroupTracker(MODEL, memory=2).run(_flicker_frames(gone=3))
+    ev = [[e["type"] for e in fr.events] for fr in late]
+    assert ev[4] == [] and ev[5] == [] and ev[6] == ["dissolved"] and ev[7] == ["formed"]
+    assert late[7].groups[0].id != late[0].groups[0].id
+
+
+def test_observe_tracks_groups_from_elsewhere_and_checks_them():
+    tr = GroupTracker(MODEL, memory=1)
+    a = tr.observe(0, [1, 2, 3, 4], [(2, 1), (3, 4)])
+    assert a.member_groups == [(1, 2), (3, 4)]
+    b = tr.observe(1, [1, 2, 3, 4, 5], [(1, 2, 5), (3, 4)])
+    assert [g.id for g in b.groups] == [g.id for g in a.groups]
+    assert b.events == [{"type": "joined", "group": a.groups[0].id, "person": 5}]
+    with pytest.raises(ValueError, match="frame 2.*not in the frame"):
+        tr.observe(2, [1, 2], [(1, 9)])
+    with pytest.raises(ValueError, match="memory"):
+        GroupTracker(MODEL, memory=-1)
+
+
 def test_causal_output_at_t_does_not_depend_on_later_frames(cocktail):
     frames = cocktail.frames[100:160]
-    for smooth in (0, 5):
-        full = [fr.record() for fr in GroupTracker(MODEL, smooth=smooth).run(frames)]
+    for smooth, memory in ((0, 0), (5, 0), (0, 15)):
+        full = [fr.record() for fr in GroupTracker(MODEL, smooth=smooth, memory=memory).run(frames)]
         for cut in (10, 37):
-            part = [fr.record() for fr in GroupTracker(MODEL, smooth=smooth).run(frames[:cut])]
+            part = [fr.record() for fr in GroupTracker(MODEL, smooth=smooth, memory=memory).run(frames[:cut])]
             assert part == full[:cut]
         # and changing the future changes nothing of the past
         later = frames[:20] + [f.replace(xy=f.xy[::-1], yaw=f.yaw[::-1]) for f in frames[20:]]
-        assert [fr.record() for fr in GroupTracker(MODEL, smooth=smooth).run(later)][:20] == full[:20]
+        assert [fr.record() for fr in
+                GroupTracker(MODEL, smooth=smooth, memory=memory).run(later)][:20] == full[:20]
 
 
 def test_the_tracker_wraps_any_detector():
@@ -116,7 +156,7 @@ def test_the_tracker_wraps_any_detector():
 def test_the_cli_writes_the_documented_lines(synthetic, tmp_path, capsys):
     out = tmp_path / "track.jsonl"
     assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--method", "gcff",
-                 "--smooth", "3"]) == 0
+                 "--smooth", "3", "--memory", "5"]) == 0
     lines = [json.loads(x) for x in out.read_text().splitlines()]
     assert [rec["timestamp"] for rec in lines] == [f.timestamp for f in synthetic.frames]
     for rec in lines:
