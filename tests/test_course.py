@@ -1,4 +1,4 @@
-"""The workbook as a course: every lesson 02-08 has exercises, ``make student`` writes the
+"""The workbook as a course: every lesson 02-08 and 11 has exercises, ``make student`` writes the
 release, and each check cell passes on its solution and FAILS on the release's stub (a check
 that cannot fail is a bug of the course, caught here).
 
@@ -22,7 +22,7 @@ from ospace_lib.course import BEGIN, END, STUB, CourseError, exercises, release,
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 LESSONS = ["02_room_mapping", "03_people_features", "04_ospace_heatmaps", "05_augmentation",
-           "06_model_and_training", "07_decoding_groups", "08_data_imbalance"]
+           "06_model_and_training", "07_decoding_groups", "08_data_imbalance", "11_a_new_room"]
 ALL = [(lesson, ex.grade_id) for lesson in LESSONS for ex in exercises(NOTEBOOKS / f"{lesson}.ipynb")]
 
 
@@ -81,7 +81,8 @@ def test_every_lesson_has_two_or_three_exercises():
         assert all(g.startswith("ex" + lesson[:2] + "-") for g in ids), (lesson, ids)
     # the exercises the course promises
     must = {"03_people_features": "ex03-yaw-bucket", "04_ospace_heatmaps": "ex04-centres",
-            "05_augmentation": "ex05-flip-heatmap", "07_decoding_groups": "ex07-nms", "08_data_imbalance": "ex08-weights"}
+            "05_augmentation": "ex05-flip-heatmap", "07_decoding_groups": "ex07-nms", "08_data_imbalance": "ex08-weights",
+            "11_a_new_room": "ex11-best-cut"}
     for lesson, gid in must.items():
         assert gid in per[lesson], (lesson, gid)
     assert "ex07-assign" in per["07_decoding_groups"]
