@@ -360,7 +360,8 @@ class GCFF(Detector):
             raise ValueError(
                 f"solver='exact' handles at most {MAX_EXACT_LABELS} people, got {P}; use solver='expansion'"
             )
-        if self.split and self.solver == "expansion":
+        # a small frame is one problem: the whole-frame code below is then the fastest
+        if self.split and self.solver == "expansion" and P > _SMALL_FRAME:
             return _split_segments(xy, yaw, [(self.stride, self.mdl)], self.max_iter)[0]
         pos = xy * _CM
         stride = self.stride * _CM
@@ -701,12 +702,13 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
         PX[s], PY[s] = prop[:, 0], prop[:, 1]
         h = mdl * _CM**2
         hs.append(h)
-        i, j, _ = close_pairs(prop, reach_factor * np.sqrt(h))
-        comps.append(components(P, i, j))
+        if P > _SMALL_FRAME:
+            i, j, _ = close_pairs(prop, reach_factor * np.sqrt(h))
+            comps.append(components(P, i, j))
     QX, QY = pos[:, 0].copy(), pos[:, 1].copy()
     if P <= _SMALL_FRAME:
         # a small frame: every setting solved on the whole frame (nothing split, nothing to
-        # certify), all of them in one lockstep pass, fewer numpy calls than splitting
+        # certify), all of them in one lockstep pass (one numpy call serves them all)
         seg, _, _ = _run_problems([(s, np.arange(P), hs[s]) for s in range(S)], PX, PY, QX, QY, max_iter, P)
         return [np.asarray(a, dtype=np.int64) for a in seg]
     solved = [{} for _ in range(S)]  # tuple(members) -> (labels, history, held)
