@@ -75,8 +75,8 @@ def dante_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
                     pred = out / "preds" / f"dante{suffix}-{split}-{_slug(name)}.jsonl"
                     write_predictions(pred, ds.frames, det.predict_frames(ds.frames, T=T))
                     e = entry("dante" + suffix, "dante", name, split, "test", p["test"], pred)
-                    e.update(tuned_for=f"T={T}", threshold=det.thresholds_[T],
-                             epoch=det.history["best_epoch"], seconds=round(time.time() - t, 1))
+                    # (no wall-clock seconds here: a rerun writes the same results.json)
+                    e.update(tuned_for=f"T={T}", threshold=det.thresholds_[T], epoch=det.history["best_epoch"])
                     entries.append(e)
                 _log(f"DANTE {name} {split}: {time.time() - t:.0f} s")
     return entries
