@@ -12,7 +12,7 @@ def test_cocktail_party_as_published(cocktail):
     assert cocktail.stride == pytest.approx(0.70) and cocktail.mdl == pytest.approx(3.0)
     ts = [f.timestamp for f in cocktail]
     assert ts == sorted(ts)
-    # 231 of the 320 annotated frames have exactly one conversational group (docs/method.md)
+    # 231 of the 320 annotated frames have exactly one conversational group (a fact the lessons use)
     assert sum(len(f.conversational_groups) == 1 for f in cocktail) == 231
     for f in cocktail:
         assert f.n_people in (5, 6)  # six people; a few frames miss one detection

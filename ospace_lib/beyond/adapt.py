@@ -41,6 +41,7 @@ import numpy as np
 from ..detection import T_KEYS, as_frames, t_key
 from ..groups import labels_to_groups
 from ..metrics import score_both
+from .linkage import cut_path, linkage_path
 
 __all__ = ["ADAPT_RIDGE", "ADAPT_RIDGES", "linkage_path", "cut_path", "sweep_cuts", "gcff_partitions", "label_free_thresholds",
            "fit_calibration", "apply_calibration", "calibrate", "adapt"]
@@ -56,64 +57,6 @@ _LOGIT_CLIP = 12.0
 
 
 # ----------------------------------------------------------------------------- the cut sweep
-
-def linkage_path(n: int, prob) -> list[tuple[float, int, int]]:
-    """The merges of :func:`~ospace_lib.beyond.affinity.average_link`, in order, with no threshold.
-
-    ``average_link(n, prob, t)`` makes the merges of this list up to the first one whose
-    mean probability is ``<= t``; the merge order does not depend on ``t``. So one path
-    gives every cut (:func:`cut_path`), with the same tie rule (the first best pair in
-    ``(a, b)`` order) and so the same labels.
-
-    Returns
-    -------
-    list of (mean_probability, a, b)
-        Cluster ``b`` merged into cluster ``a`` (clusters named by their first person).
-    """
-    prob = np.asarray(prob, dtype=float).reshape(-1)
-    if len(prob) != n * (n - 1) // 2:
-        raise ValueError(f"{n} people need {n * (n - 1) // 2} pair probabilities, got {len(prob)}")
-    S = [[0.0] * n for _ in range(n)]
-    k = 0
-    for a in range(n):
-        for b in range(a + 1, n):
-            S[a][b] = S[b][a] = float(prob[k])
-            k += 1
-    size = [1] * n
-    alive = list(range(n))
-    path = []
-    while len(alive) > 1:
-        best, pair = -np.inf, None
-        for x, a in enumerate(alive):
-            Sa, na = S[a], size[a]
-            for b in alive[x + 1:]:
-                v = Sa[b] / (na * size[b])
-                if v > best:
-                    best, pair = v, (a, b)
-        a, b = pair
-        path.append((best, a, b))
-        for c in alive:
-            S[a][c] += S[b][c]
-        for c in alive:
-            S[c][a] = S[a][c]
-        S[a][a] = 0.0
-        size[a] += size[b]
-        alive.remove(b)
-    return path
-
-
-def cut_path(n: int, path, threshold: float) -> np.ndarray:
-    """The labels ``average_link(n, prob, threshold)`` gives, from ``linkage_path(n, prob)``."""
-    owner = list(range(n))
-    for best, a, b in path:
-        if best <= threshold:
-            break
-        owner = [a if o == b else o for o in owner]
-    first = {}
-    for o in owner:
-        first.setdefault(o, len(first))
-    return np.array([first[o] for o in owner], dtype=int)
-
 
 def sweep_cuts(frames, probabilities, thresholds) -> dict:
     """``{threshold: each frame's groups (tuples of ids)}``, average linkage run once a frame."""

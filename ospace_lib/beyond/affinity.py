@@ -34,6 +34,7 @@ from ..validation import check_positions
 from ..groups import labels_to_groups
 from ..metrics import score_both
 from ..neighbourhoods import close_pairs, components, triu_pairs
+from .linkage import average_link
 
 __all__ = ["pair_features", "pair_targets", "average_link", "AffinityDetector", "FeatureCache", "FEATURES",
            "GCFF_GRID", "CHECKPOINT_KIND"]
@@ -207,63 +208,6 @@ def pair_targets(frame) -> np.ndarray:
 def _cut(frames, probabilities, threshold: float) -> list:
     """Each frame's groups: its average-linkage tree cut at ``threshold``."""
     return [labels_to_groups(f.ids, average_link(f.n_people, p, threshold)) for f, p in zip(frames, probabilities)]
-
-
-def average_link(n: int, prob, threshold: float) -> np.ndarray:
-    """Cluster ``n`` people by average linkage of pairwise probabilities.
-
-    Repeatedly merges the two clusters whose mean pairwise probability is highest, while
-    it exceeds ``threshold``.
-
-    Parameters
-    ----------
-    n : int
-    prob : array (n*(n-1)/2,)
-        Pair probabilities in :func:`numpy.triu_indices` order.
-    threshold : float
-
-    Returns
-    -------
-    ndarray of int (n,)
-        Cluster labels ``0..k-1`` in order of first appearance.
-    """
-    prob = np.asarray(prob, dtype=float).reshape(-1)
-    if len(prob) != n * (n - 1) // 2:
-        raise ValueError(f"{n} people need {n * (n - 1) // 2} pair probabilities, got {len(prob)}")
-    # plain Python: frames hold a few dozen people at most, and numpy's per-call cost
-    # would dominate. S[a][b]: the sum of pair probabilities between clusters a and b.
-    S = [[0.0] * n for _ in range(n)]
-    k = 0
-    for a in range(n):
-        for b in range(a + 1, n):
-            S[a][b] = S[b][a] = float(prob[k])
-            k += 1
-    size = [1] * n
-    alive = list(range(n))
-    owner = list(range(n))
-    while len(alive) > 1:
-        best, pair = -np.inf, None
-        for x, a in enumerate(alive):      # the first best pair in (a, b) order wins ties
-            Sa, na = S[a], size[a]
-            for b in alive[x + 1:]:
-                v = Sa[b] / (na * size[b])
-                if v > best:
-                    best, pair = v, (a, b)
-        if best <= threshold:
-            break
-        a, b = pair
-        for c in alive:
-            S[a][c] += S[b][c]
-        for c in alive:
-            S[c][a] = S[a][c]
-        S[a][a] = 0.0
-        size[a] += size[b]
-        alive.remove(b)
-        owner = [a if o == b else o for o in owner]
-    first = {}
-    for o in owner:
-        first.setdefault(o, len(first))
-    return np.array([first[o] for o in owner], dtype=int)
 
 
 class _Forest:
