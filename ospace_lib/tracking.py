@@ -22,6 +22,15 @@ the pairs together. A one-frame flicker of the detector then splits no group and
 merges none. Only frames up to ``t`` are used for frame ``t``; ``smooth=0`` (default)
 takes each frame's groups as detected.
 
+**Hysteresis** (``margin=x``, causal; detectors with pair probabilities, such as the pair
+detector): the detector's probabilities are adjusted before its own clustering runs on
+them. A pair linked on the frame before (probability above the cut) stays linked while
+its probability stays above ``cut - x``; a pair not linked stays apart while it stays
+below ``cut + x``; a pair that was not in the frame before is taken as it is. A change
+the detector is sure of passes at once, and only one inside the margin waits until the
+probability leaves it: a pair wavering at the cut stops flickering, and no sure change
+lags. ``margin=0`` (default): the probabilities as they are.
+
 **Memory** (``memory=m``, causal): a group that goes missing keeps its id for ``m``
 frames. If a group with the same members (Jaccard overlap at least ``min_overlap``)
 comes back within them, it takes the old id back (with ``joined``/``left`` for the
@@ -31,7 +40,7 @@ the group has been missing ``m`` frames. The groups of each frame stay the detec
 per-frame detector's.
 
 The command line: ``python -m ospace_lib track --data CocktailParty --out track.jsonl
-[--smooth N] [--memory M] [--annotated-only]`` writes one JSON line per frame,
+[--smooth N] [--margin X] [--memory M] [--annotated-only]`` writes one JSON line per frame,
 ``{"timestamp": ..., "groups": [{"id": 3, "members": [ids...]}, ...], "events": [...]}``.
 """
 
@@ -99,10 +108,14 @@ class GroupTracker:
         group missing for one frame is dissolved.
     T : {"2/3", "1"}, optional
         Passed to the detector.
+    margin : float, default 0
+        The hysteresis on pair probabilities, in probability (0 <= margin < 1); needs a
+        detector with ``cut(T)`` and ``groups_from_affinity(affinity, T)`` and an
+        ``extras["affinity"]`` in its detections (the pair detector has them).
     """
 
     def __init__(self, detector: Detector, smooth: int = 0, k: int | None = None, min_overlap: float = 0.5,
-                 T=None, memory: int = 0):
+                 T=None, memory: int = 0, margin: float = 0.0):
         if not hasattr(detector, "predict"):
             raise ValueError(f"detector must be a Detector, got {type(detector).__name__}")
         self.detector = detector
@@ -118,6 +131,12 @@ class GroupTracker:
         if isinstance(memory, bool) or int(memory) != memory or memory < 0:
             raise ValueError(f"memory must be an integer >= 0, got {memory!r}")
         self.memory = int(memory)
+        if isinstance(margin, bool) or not (isinstance(margin, (int, float)) and 0 <= margin < 1):
+            raise ValueError(f"margin must be a number in [0, 1), got {margin!r}")
+        self.margin = float(margin)
+        if self.margin and not (hasattr(detector, "groups_from_affinity") and hasattr(detector, "cut")):
+            raise ValueError(f"margin needs a detector with pair probabilities (cut and groups_from_affinity, "
+                             f"as the pair detector has); {type(detector).__name__} has none")
         self.T = T
         self.reset()
 
@@ -128,14 +147,33 @@ class GroupTracker:
         self._next_id = 0
         self._votes = {}         # (a, b) -> deque of 0/1, the detector's word on the pair
         self._state = set()      # pairs (a, b), a < b, together after smoothing
+        self._linked = np.zeros(0, dtype=np.int64)  # margin: pair keys linked on the frame before
+        self._seen = np.zeros(0, dtype=np.int64)    # margin: pair keys present on the frame before
 
     # ------------------------------------------------------------------ one frame
     def update(self, frame) -> TrackedFrame:
         """Track one frame (anything with ``ids``, ``xy``, ``yaw``; ``timestamp`` if it has one)."""
         ids = [int(i) for i in np.asarray(frame.ids).reshape(-1)]
         det = self.detector.predict(frame.xy, frame.yaw, T=self.T)
+        if self.margin:
+            return self.observe_affinity(getattr(frame, "timestamp", None), ids, det.extras["affinity"])
         return self.observe(getattr(frame, "timestamp", None), ids,
                             [tuple(ids[p] for p in g) for g in det.groups])
+
+    def observe_affinity(self, timestamp, ids, affinity) -> TrackedFrame:
+        """Track one frame from the wrapped detector's pair probabilities ``affinity``
+        (P, P), rows in the order of ``ids``: the hysteresis (``margin``), the detector's
+        clustering, then :meth:`observe`. With ``margin=0`` the groups are the detector's own."""
+        ids = [int(i) for i in ids]
+        A = np.array(affinity, dtype=float)
+        if A.shape != (len(ids), len(ids)):
+            raise ValueError(f"frame {timestamp!r}: affinity has shape {A.shape}, expected ({len(ids)}, {len(ids)})")
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"frame {timestamp!r}: ids are not unique")
+        if self.margin:
+            A = self._hysteresis(ids, A)
+        groups = self.detector.groups_from_affinity(A, T=self.T)
+        return self.observe(timestamp, ids, [tuple(ids[p] for p in g) for g in groups])
 
     def observe(self, timestamp, ids, groups) -> TrackedFrame:
         """Track one frame whose groups are already known: ``ids``, everyone present
@@ -154,6 +192,27 @@ class GroupTracker:
     def run(self, frames) -> list:
         """:meth:`update` on each frame in order (a Dataset or a sequence of frames)."""
         return [self.update(f) for f in as_frames(frames)]
+
+    # ------------------------------------------------------------------ hysteresis
+    def _hysteresis(self, ids, A) -> np.ndarray:
+        cut = self.detector.cut(self.T)
+        P = len(ids)
+        a, b = np.triu_indices(P, 1)
+        idv = np.asarray(ids, dtype=np.int64)
+        lo, hi = np.minimum(idv[a], idv[b]), np.maximum(idv[a], idv[b])
+        key = (lo << 32) + (hi & 0xFFFFFFFF)  # one key per pair of 32-bit ids
+        p = A[a, b]
+        seen = np.isin(key, self._seen)
+        linked = np.isin(key, self._linked)
+        hold = seen & linked & (p <= cut) & (p > cut - self.margin)      # stays linked
+        keep_apart = seen & ~linked & (p > cut) & (p < cut + self.margin)  # stays apart
+        q = p.copy()
+        q[hold] = cut + 1e-6
+        q[keep_apart] = cut - 1e-6
+        A[a, b] = A[b, a] = q
+        self._seen = np.sort(key)
+        self._linked = np.sort(key[q > cut])
+        return A
 
     # ------------------------------------------------------------------ smoothing
     def _smoothed(self, ids, groups) -> list:
@@ -272,9 +331,9 @@ def id_switches(tracked, gap: int = 30) -> int:
     return n
 
 
-def track_records(detector, frames, smooth=0, T=None, memory=0) -> list:
+def track_records(detector, frames, smooth=0, T=None, memory=0, margin=0.0) -> list:
     """The JSON records of :class:`GroupTracker` over ``frames``."""
-    return [fr.record() for fr in GroupTracker(detector, smooth=smooth, T=T, memory=memory).run(frames)]
+    return [fr.record() for fr in GroupTracker(detector, smooth=smooth, T=T, memory=memory, margin=margin).run(frames)]
 
 
 # ---------------------------------------------------------------------- command line
@@ -286,6 +345,8 @@ def add_parser(sub) -> None:
     t.add_argument("--data", required=True, help="dataset name or folder")
     t.add_argument("--out", required=True, help="output .jsonl file")
     t.add_argument("--smooth", type=int, default=0, help="causal smoothing window in frames (0: none)")
+    t.add_argument("--margin", type=float, default=0.0,
+                   help="hysteresis on the pair detector's probabilities, e.g. 0.1 (0: none)")
     t.add_argument("--memory", type=int, default=0,
                    help="frames a missing group keeps its id before it is dissolved (0: none)")
     t.add_argument("--annotated-only", action="store_true", help="only the annotated frames (default: every frame)")
@@ -315,7 +376,7 @@ def cmd_track(args) -> None:
 
     ds = load_dataset(args.data, annotated_only=args.annotated_only, angle=args.angle)
     det = _detector(args.method, ds)
-    tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory)
+    tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory, margin=args.margin)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", encoding="utf-8") as fh:

@@ -174,3 +174,83 @@ def test_the_cli_writes_the_documented_lines(synthetic, tmp_path, capsys):
     assert len(ann.read_text().splitlines()) == len(synthetic.annotated) < len(lines)
     assert main(["track", "--data", str(tmp_path / "nowhere"), "--out", str(ann)]) == 2
     assert "error" in capsys.readouterr().err
+
+
+class _Scripted:
+    """A pair detector whose probabilities are scripted frame by frame: frame t's
+    timestamp indexes ``probs`` (one probability, people 1 and 2), cut 0.5."""
+
+    def __init__(self, probs):
+        self.probs = probs
+
+    def predict(self, xy, yaw, T=None):
+        from ospace_lib.detection import Detection
+
+        p = self.probs[int(xy[0, 0])]
+        A = np.array([[1.0, p], [p, 1.0]])
+        part = np.array([0, 0]) if p > 0.5 else np.array([0, 1])
+        return Detection.from_partition(part, lambda groups: np.zeros((len(groups), 2)), {"affinity": A})
+
+    def cut(self, T=None):
+        return 0.5
+
+    def groups_from_affinity(self, A, T=None):
+        return [(0, 1)] if A[0, 1] > 0.5 else []
+
+
+def _pair_frames(n):
+    return [Frame(timestamp=t, ids=[1, 2], xy=np.array([[float(t), 0.0], [float(t) + 1, 0.0]]),
+                  yaw=np.array([0.0, np.pi])) for t in range(n)]
+
+
+def test_the_margin_holds_a_wavering_pair_and_passes_a_sure_change():
+    probs = [0.9, 0.45, 0.55, 0.42, 0.2, 0.45, 0.58, 0.62, 0.1]
+    det = _Scripted(probs)
+    raw = [fr.member_groups for fr in GroupTracker(det).run(_pair_frames(len(probs)))]
+    held = [fr.member_groups for fr in GroupTracker(det, margin=0.1).run(_pair_frames(len(probs)))]
+    g = [(1, 2)]
+    assert raw == [g, [], g, [], [], [], g, g, []]              # the detector flickers at the cut
+    # linked at 0.9; 0.45 and 0.42 are within 0.1 of the cut: held; 0.2 is sure: apart at once;
+    # 0.58 is within the margin: kept apart; 0.62 is sure: linked; 0.1: apart
+    assert held == [g, g, g, g, [], [], [], g, []]
+    tracked = GroupTracker(det, margin=0.1).run(_pair_frames(len(probs)))
+    assert sum(e["type"] == "formed" for fr in tracked for e in fr.events) == 2  # raw: 3
+    # the margin is causal: the first frames' answers do not depend on later frames
+    assert [fr.member_groups for fr in GroupTracker(det, margin=0.1).run(_pair_frames(5))] == held[:5]
+
+
+def test_the_margin_needs_pair_probabilities():
+    with pytest.raises(ValueError, match="pair probabilities.*GCFF"):
+        GroupTracker(MODEL, margin=0.1)
+    for bad in (-0.1, 1.0, True, "0.1"):
+        with pytest.raises(ValueError, match="margin"):
+            GroupTracker(_Scripted([0.5]), margin=bad)
+    tr = GroupTracker(_Scripted([0.5]), margin=0.1)
+    with pytest.raises(ValueError, match="frame 7.*shape"):
+        tr.observe_affinity(7, [1, 2, 3], np.eye(2))
+
+
+def test_margin_zero_through_the_affinities_is_the_detector(cocktail):
+    """On Cocktail Party's annotated frames, the pair detector's groups recovered from its
+    own probabilities are its groups, and a margin changes some frames, not most."""
+    import ospace_lib
+
+    det = ospace_lib.pretrained("affinity")
+    frames = cocktail.frames[:120]
+    plain = GroupTracker(det).run(frames)
+    via = GroupTracker(det)
+    via_out = [via.observe_affinity(f.timestamp, f.ids, det.predict(f.xy, f.yaw).extras["affinity"]) for f in frames]
+    assert [fr.member_groups for fr in via_out] == [fr.member_groups for fr in plain]
+    held = GroupTracker(det, margin=0.1).run(frames)
+    changed = sum(a.member_groups != b.member_groups for a, b in zip(held, plain))
+    assert 0 < changed < len(frames) // 4
+
+
+def test_the_cli_takes_a_margin(synthetic, tmp_path, capsys):
+    out = tmp_path / "held.jsonl"
+    assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--margin", "0.1",
+                 "--annotated-only"]) == 0
+    assert len(out.read_text().splitlines()) == len(synthetic.annotated)
+    assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--method", "gcff",
+                 "--margin", "0.1"]) == 2
+    assert "pair probabilities" in capsys.readouterr().err

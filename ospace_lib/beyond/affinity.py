@@ -601,9 +601,14 @@ class AffinityDetector(Detector):
         key = np.unique(np.concatenate(keys))
         i, j = key // P, key % P
         prob = self._pair_prob(xy, yaw, i, j, hood, labels)
-        out = []
+        out, late = [], []
         for thr in thresholds:
-            out.append(self._link(xy, yaw, i, j, prob, hood, labels, thr))
+            out.append(self._link(xy, yaw, i, j, prob, hood, labels, thr, late))
+        if late:  # pairs beyond PAIR_REACH that linkage needed, scored on the way: reported too
+            key = np.concatenate([i * P + j] + [a * P + b for a, b, _ in late])
+            key, first = np.unique(key, return_index=True)
+            prob = np.concatenate([prob] + [p for _, _, p in late])[first]
+            i, j = key // P, key % P
         return out, (i, j, prob)
 
     def _pair_prob(self, xy, yaw, i, j, hood, labels):
@@ -611,10 +616,11 @@ class AffinityDetector(Detector):
         X = _pair_rows(xy, yaw, i, j, hood.ranks(i, j), hood.ranks(j, i), near, len(xy), labels)
         return self._probabilities(X)
 
-    def _link(self, xy, yaw, i, j, prob, hood, labels, thr):
+    def _link(self, xy, yaw, i, j, prob, hood, labels, thr, late=None):
         """Average linkage on each connected component of the pairs above the cut (less
         1e-9): a pair of different components is below the cut, so no average across
-        components can pass it, and each component's merges are the whole frame's."""
+        components can pass it, and each component's merges are the whole frame's.
+        ``late`` (a list) receives ``(i, j, p)`` of the pairs scored here, beyond the reach."""
         P = len(xy)
         edge = prob > thr - 1e-9
         comp = components(P, i[edge], j[edge])
@@ -637,6 +643,8 @@ class AffinityDetector(Detector):
             pk = prob[at]
             if miss.any():  # pairs of one component beyond PAIR_REACH: scored now
                 pk[miss] = self._pair_prob(xy, yaw, gi[miss], gj[miss], hood, labels)
+                if late is not None:
+                    late.append((gi[miss], gj[miss], pk[miss]))
             lab = average_link(len(m), pk, thr)
             part[m] = lab + nxt
             nxt += int(lab.max()) + 1
@@ -664,7 +672,8 @@ class AffinityDetector(Detector):
 
         Neighbourhoods (:attr:`split`, default): only the pairs closer than
         :data:`PAIR_REACH` (6 m) and the pairs some GCFF setting of the features puts
-        together are scored (``extras["affinity"]`` is 0 for the others); GCFF runs
+        together are scored, and the pairs farther apart that linkage needs (``extras["affinity"]``
+        is 0 for the others); GCFF runs
         neighbourhood by neighbourhood (its exact split); the frame-level features are
         those of the whole frame (``n_people`` is everyone, neighbour ranks and the
         nearest neighbour are found among the people within reach, where they lie, or
@@ -678,6 +687,41 @@ class AffinityDetector(Detector):
         (``tests/test_neighbourhoods.py``). ``det.split = False`` scores every pair.
         """
         return super().predict(xy, yaw, T=T, room=room)
+
+    def cut(self, T=None) -> float:
+        """The probability a pair must exceed to be linked, for ``T`` (default :attr:`T`)."""
+        self._fitted()
+        return float(self.thresholds_[self._resolve_T(T)])
+
+    def groups_from_affinity(self, affinity, T=None) -> list[tuple[int, ...]]:
+        """The groups (row indices, two or more) of a (P, P) matrix of pair probabilities,
+        cut as :meth:`predict` cuts its own: average linkage at :meth:`cut`, run on each
+        connected component of the pairs above it. On ``predict(xy, yaw).extras["affinity"]``
+        this gives ``predict(xy, yaw).groups``; a caller may change the matrix first
+        (:class:`~ospace_lib.tracking.GroupTracker` does, for its hysteresis)."""
+        A = np.asarray(affinity, dtype=float)
+        if A.ndim != 2 or A.shape[0] != A.shape[1]:
+            raise ValueError(f"affinity must be a square (P, P) matrix, got shape {A.shape}")
+        if not np.all(np.isfinite(A)):
+            raise ValueError("affinity has NaN or infinite entries")
+        thr = self.cut(T)
+        P = len(A)
+        i, j = triu_pairs(P)
+        p = A[i, j]
+        edge = p > thr - 1e-9
+        comp = components(P, i[edge], j[edge])
+        out = []
+        for c in range(int(comp.max(initial=-1)) + 1):
+            m = np.flatnonzero(comp == c)
+            if len(m) < 2:
+                continue
+            a, b = triu_pairs(len(m))
+            lab = average_link(len(m), A[m[a], m[b]], thr)
+            for g in range(int(lab.max()) + 1):
+                members = m[lab == g]
+                if len(members) >= 2:
+                    out.append(tuple(int(x) for x in members))
+        return sorted(out)
 
     def predict_groups(self, frame, T: str | None = None) -> list[tuple[int, ...]]:
         """Deprecated: ``predict_frames([frame])[0]``."""
