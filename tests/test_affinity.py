@@ -190,3 +190,25 @@ def test_both_tree_walks_reach_the_same_leaves(cocktail):
     one = X[:15]                                  # one frame of six people takes the numpy walk
     assert len(one) * len(forest.roots) <= forest.SMALL_WALK
     assert np.array_equal(forest.leaves(one), big.leaves(one))
+
+
+def test_groups_from_affinity_recovers_predict(load_named):
+    """On SALSA (18 people, groups wider than the pair reach) and Coffee Break, cutting a
+    detection's own probabilities gives its groups, at both T; a changed matrix changes them."""
+    det = ospace_lib.pretrained()
+    n = 0
+    for name, step in (("SALSA", 6), ("CoffeeBreak/Seq2", 3)):
+        for f in load_named(name).frames[::step]:
+            for T in ("2/3", "1"):
+                d = det.predict(f.xy, f.yaw, T=T)
+                assert det.groups_from_affinity(d.extras["affinity"], T=T) == sorted(tuple(g) for g in d.groups)
+                n += 1
+    assert n > 100
+    A = np.full((3, 3), 0.9)
+    assert det.groups_from_affinity(A) == [(0, 1, 2)]
+    A[0, 1:] = A[1:, 0] = det.cut() - 0.01
+    assert det.groups_from_affinity(A) == [(1, 2)]
+    with pytest.raises(ValueError, match="square"):
+        det.groups_from_affinity(np.ones((2, 3)))
+    with pytest.raises(ValueError, match="NaN"):
+        det.groups_from_affinity(np.full((2, 2), np.nan))
