@@ -210,6 +210,25 @@ def _cut(frames, probabilities, threshold: float) -> list:
     return [labels_to_groups(f.ids, average_link(f.n_people, p, threshold)) for f, p in zip(frames, probabilities)]
 
 
+def _together_keys(labels, P: int) -> np.ndarray:
+    """``i * P + j`` (i < j) of every pair that some partition of ``labels`` puts in one
+    group (with repeats), all partitions at once."""
+    if not len(labels) or P < 2:
+        return np.zeros(0, dtype=np.int64)
+    lab = np.stack([np.asarray(x, dtype=np.int64) for x in labels])
+    group = (np.arange(len(lab))[:, None] * P + lab).reshape(-1)   # (setting, label) as one number
+    person = np.tile(np.arange(P), len(lab))
+    order = np.lexsort((person, group))                           # by group, people ascending
+    g, who = group[order], person[order]
+    start = np.r_[0, np.flatnonzero(np.diff(g)) + 1]
+    size = np.diff(np.r_[start, len(g)])
+    end = np.repeat(start + size, size)                           # each entry's group end
+    later = end - np.arange(len(g)) - 1                           # people after it in its group
+    first = np.repeat(np.arange(len(g)), later)
+    step = np.arange(len(first)) - np.repeat(np.cumsum(later) - later, later)
+    return who[first] * P + who[first + 1 + step]
+
+
 class _Forest:
     """The trees of a fitted binary :class:`~sklearn.ensemble.HistGradientBoostingClassifier`
     in flat arrays, evaluated with numpy: the same probabilities (to rounding), without
@@ -298,12 +317,10 @@ class _Forest:
         walkers = self._walkers() if n * len(self.roots) > self.SMALL_WALK else None
         if walkers is not None and n:
             walk, trees, empty, fmap = walkers
-            out = np.empty(n)
-            node = np.empty((n, len(trees)), dtype=np.int64)
+            by_tree = np.empty((len(trees), n))  # one contiguous row a tree, then transposed once
             for t, nodes in enumerate(trees):
-                walk(nodes, X, empty, empty, fmap, 1, out)
-                node[:, t] = out
-            return node
+                walk(nodes, X, empty, empty, fmap, 1, by_tree[t])
+            return by_tree.T.astype(np.int64, order="C")
         order, roots, active, child = self._levels()
         flat = X.reshape(-1)
         offset = (np.arange(n) * F)[:, None]
@@ -588,17 +605,7 @@ class AffinityDetector(Detector):
         hood = _Neighbours(xy, PAIR_REACH)
         labels = _gcff_labels(xy, yaw, self.gcff_grid, self.gcff_iter)
         # the pairs scored: closer than PAIR_REACH, or together in some GCFF setting
-        keys = [hood.i * P + hood.j]
-        for lab in labels:
-            order = np.argsort(lab, kind="stable")
-            sl = lab[order]
-            cut = np.flatnonzero(np.diff(sl)) + 1
-            for g in np.split(order, cut):
-                if len(g) > 1:
-                    g = np.sort(g)
-                    a, b = triu_pairs(len(g))
-                    keys.append(g[a] * P + g[b])
-        key = np.unique(np.concatenate(keys))
+        key = np.unique(np.concatenate([hood.i * P + hood.j, _together_keys(labels, P)]))
         i, j = key // P, key % P
         prob = self._pair_prob(xy, yaw, i, j, hood, labels)
         out, late = [], []
