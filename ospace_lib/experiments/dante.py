@@ -34,6 +34,8 @@ __all__ = ["dante_runs", "dante_markdown", "FILES", "PROTOCOLS"]
 FILES = (("CocktailParty", "GCFF .mat"), ("dsutils/CocktailParty", "DS_utils"))
 #: The two fold protocols: (split prefix, how the report calls it).
 PROTOCOLS = (("cv5", "ours: validation the next block"), ("cv5-dante", "DANTE's: validation around the test block"))
+#: How the report's table names each protocol.
+PROTOCOL_SHORT = {"cv5": "ours", "cv5-dante": "DANTE's"}
 #: Cocktail Party's published GCFF setting, used on the DS_utils file (which has none).
 CP_GCFF = {"stride": 0.7, "mdl": 3.0}
 
@@ -102,13 +104,13 @@ def fold_rows(results) -> list:
     for name, label in (("dante", "DANTE (ours)"), ("beyond-affinity", "pair model (put forward)"),
                         ("beyond-affinity-no-scenes", "pair model, no synthetic scenes"),
                         ("paper-unweighted", "paper's model"), ("gcff", "GCFF")):
-        for prefix, plabel in PROTOCOLS:
+        for prefix, _ in PROTOCOLS:
             for ds, flabel in FILES:
                 if name == "gcff" and prefix != "cv5":
                     continue  # GCFF learns nothing: one row per file
                 v = _fold_means(r, name, prefix, ds)
                 if v is not None:
-                    rows.append((label, "—" if name == "gcff" else plabel.split(":")[0], flabel, v))
+                    rows.append((label, "—" if name == "gcff" else PROTOCOL_SHORT[prefix], flabel, v))
     return rows
 
 
