@@ -47,6 +47,7 @@ The command line: ``python -m ospace_lib track --data CocktailParty --out track.
 from __future__ import annotations
 
 import json
+import numbers
 import sys
 from collections import deque
 from dataclasses import dataclass, field
@@ -131,7 +132,7 @@ class GroupTracker:
         if isinstance(memory, bool) or int(memory) != memory or memory < 0:
             raise ValueError(f"memory must be an integer >= 0, got {memory!r}")
         self.memory = int(memory)
-        if isinstance(margin, bool) or not (isinstance(margin, (int, float)) and 0 <= margin < 1):
+        if isinstance(margin, bool) or not (isinstance(margin, numbers.Real) and 0 <= margin < 1):
             raise ValueError(f"margin must be a number in [0, 1), got {margin!r}")
         self.margin = float(margin)
         if self.margin and not (hasattr(detector, "groups_from_affinity") and hasattr(detector, "cut")):
@@ -149,6 +150,7 @@ class GroupTracker:
         self._state = set()      # pairs (a, b), a < b, together after smoothing
         self._linked = np.zeros(0, dtype=np.int64)  # margin: pair keys linked on the frame before
         self._seen = np.zeros(0, dtype=np.int64)    # margin: pair keys present on the frame before
+        self._code = {}          # margin: tracker id -> a small number of its own, for the pair keys
 
     # ------------------------------------------------------------------ one frame
     def update(self, frame) -> TrackedFrame:
@@ -170,6 +172,8 @@ class GroupTracker:
             raise ValueError(f"frame {timestamp!r}: affinity has shape {A.shape}, expected ({len(ids)}, {len(ids)})")
         if len(set(ids)) != len(ids):
             raise ValueError(f"frame {timestamp!r}: ids are not unique")
+        if not np.all(np.isfinite(A)):
+            raise ValueError(f"frame {timestamp!r}: affinity has NaN or infinite entries")
         if self.margin:
             A = self._hysteresis(ids, A)
         groups = self.detector.groups_from_affinity(A, T=self.T)
@@ -198,9 +202,10 @@ class GroupTracker:
         cut = self.detector.cut(self.T)
         P = len(ids)
         a, b = np.triu_indices(P, 1)
-        idv = np.asarray(ids, dtype=np.int64)
+        # ids of any size: each gets a small code on first sight, one key per pair of codes
+        idv = np.array([self._code.setdefault(i, len(self._code)) for i in ids], dtype=np.int64)
         lo, hi = np.minimum(idv[a], idv[b]), np.maximum(idv[a], idv[b])
-        key = (lo << 32) + (hi & 0xFFFFFFFF)  # one key per pair of 32-bit ids
+        key = (lo << 32) + hi
         p = A[a, b]
         seen = np.isin(key, self._seen)
         linked = np.isin(key, self._linked)

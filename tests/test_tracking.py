@@ -225,9 +225,16 @@ def test_the_margin_needs_pair_probabilities():
     for bad in (-0.1, 1.0, True, "0.1"):
         with pytest.raises(ValueError, match="margin"):
             GroupTracker(_Scripted([0.5]), margin=bad)
+    assert GroupTracker(_Scripted([0.5]), margin=np.float32(0.1)).margin == pytest.approx(0.1)
     tr = GroupTracker(_Scripted([0.5]), margin=0.1)
     with pytest.raises(ValueError, match="frame 7.*shape"):
         tr.observe_affinity(7, [1, 2, 3], np.eye(2))
+    with pytest.raises(ValueError, match="frame 8.*NaN"):
+        tr.observe_affinity(8, [1, 2], np.array([[1.0, np.nan], [np.nan, 1.0]]))
+    # ids beyond 32 bits keep their pairs apart
+    big = [2 ** 40, 2 ** 40 + 1]
+    assert tr.observe_affinity(9, big, np.array([[1, 0.9], [0.9, 1]])).member_groups == [tuple(big)]
+    assert tr.observe_affinity(10, big, np.array([[1, 0.45], [0.45, 1]])).member_groups == [tuple(big)]  # held
 
 
 def test_margin_zero_through_the_affinities_is_the_detector(cocktail):
