@@ -204,6 +204,7 @@ def test_groups_from_affinity_recovers_predict(load_named):
                 assert det.groups_from_affinity(d.extras["affinity"], T=T) == sorted(tuple(g) for g in d.groups)
                 n += 1
     assert n > 100
+    assert det.groups_from_affinity(np.zeros((0, 0))) == det.groups_from_affinity(np.eye(1)) == []
     A = np.full((3, 3), 0.9)
     assert det.groups_from_affinity(A) == [(0, 1, 2)]
     A[0, 1:] = A[1:, 0] = det.cut() - 0.01

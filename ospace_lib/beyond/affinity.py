@@ -229,6 +229,41 @@ def _together_keys(labels, P: int) -> np.ndarray:
     return who[first] * P + who[first + 1 + step]
 
 
+def _link_by_component(P: int, i, j, prob, thr: float, score=None) -> np.ndarray:
+    """Partition labels of average linkage at ``thr``, run on each connected component of
+    the pairs above the cut (less 1e-9): a pair of different components is below the cut,
+    so no average across components can pass it, and each component's merges are the
+    whole frame's. ``(i, j, prob)``: the pairs known, sorted by ``i * P + j``; ``score(gi,
+    gj)`` gives the probabilities of a component's pairs that are not among them."""
+    if P == 0:
+        return np.zeros(0, dtype=np.int64)
+    edge = prob > thr - 1e-9
+    comp = components(P, i[edge], j[edge])
+    part = np.empty(P, dtype=np.int64)
+    nxt = 0
+    order = np.argsort(comp, kind="stable")
+    cut = np.flatnonzero(np.diff(comp[order])) + 1
+    key = i * P + j
+    for m in np.split(order, cut):
+        if len(m) == 1:
+            part[m] = nxt
+            nxt += 1
+            continue
+        m = np.sort(m)
+        a, b = triu_pairs(len(m))
+        gi, gj = m[a], m[b]
+        want = gi * P + gj
+        at = np.minimum(np.searchsorted(key, want), len(key) - 1)
+        miss = key[at] != want
+        pk = prob[at]
+        if miss.any():  # pairs of one component not known (beyond the pair reach): scored now
+            pk[miss] = score(gi[miss], gj[miss])
+        lab = average_link(len(m), pk, thr)
+        part[m] = lab + nxt
+        nxt += int(lab.max()) + 1
+    return part
+
+
 class _Forest:
     """The trees of a fitted binary :class:`~sklearn.ensemble.HistGradientBoostingClassifier`
     in flat arrays, evaluated with numpy: the same probabilities (to rounding), without
@@ -624,38 +659,15 @@ class AffinityDetector(Detector):
         return self._probabilities(X)
 
     def _link(self, xy, yaw, i, j, prob, hood, labels, thr, late=None):
-        """Average linkage on each connected component of the pairs above the cut (less
-        1e-9): a pair of different components is below the cut, so no average across
-        components can pass it, and each component's merges are the whole frame's.
-        ``late`` (a list) receives ``(i, j, p)`` of the pairs scored here, beyond the reach."""
-        P = len(xy)
-        edge = prob > thr - 1e-9
-        comp = components(P, i[edge], j[edge])
-        part = np.empty(P, dtype=np.int64)
-        nxt = 0
-        order = np.argsort(comp, kind="stable")
-        cut = np.flatnonzero(np.diff(comp[order])) + 1
-        key = i * P + j  # sorted (np.unique made it)
-        for m in np.split(order, cut):
-            if len(m) == 1:
-                part[m] = nxt
-                nxt += 1
-                continue
-            m = np.sort(m)
-            a, b = triu_pairs(len(m))
-            gi, gj = m[a], m[b]
-            want = gi * P + gj
-            at = np.minimum(np.searchsorted(key, want), len(key) - 1)
-            miss = key[at] != want
-            pk = prob[at]
-            if miss.any():  # pairs of one component beyond PAIR_REACH: scored now
-                pk[miss] = self._pair_prob(xy, yaw, gi[miss], gj[miss], hood, labels)
-                if late is not None:
-                    late.append((gi[miss], gj[miss], pk[miss]))
-            lab = average_link(len(m), pk, thr)
-            part[m] = lab + nxt
-            nxt += int(lab.max()) + 1
-        return part
+        """:func:`_link_by_component` of the pairs scored, the pairs of one component
+        beyond the reach scored on demand; ``late`` (a list) receives their ``(i, j, p)``."""
+        def score(gi, gj):
+            p = self._pair_prob(xy, yaw, gi, gj, hood, labels)
+            if late is not None:
+                late.append((gi, gj, p))
+            return p
+
+        return _link_by_component(len(xy), i, j, prob, thr, score)
 
     def _detect(self, xy, yaw, T, room=None) -> Detection:
         # room: pair affinities use no room map
@@ -711,24 +723,10 @@ class AffinityDetector(Detector):
             raise ValueError(f"affinity must be a square (P, P) matrix, got shape {A.shape}")
         if not np.all(np.isfinite(A)):
             raise ValueError("affinity has NaN or infinite entries")
-        thr = self.cut(T)
         P = len(A)
         i, j = triu_pairs(P)
-        p = A[i, j]
-        edge = p > thr - 1e-9
-        comp = components(P, i[edge], j[edge])
-        out = []
-        for c in range(int(comp.max(initial=-1)) + 1):
-            m = np.flatnonzero(comp == c)
-            if len(m) < 2:
-                continue
-            a, b = triu_pairs(len(m))
-            lab = average_link(len(m), A[m[a], m[b]], thr)
-            for g in range(int(lab.max()) + 1):
-                members = m[lab == g]
-                if len(members) >= 2:
-                    out.append(tuple(int(x) for x in members))
-        return sorted(out)
+        part = _link_by_component(P, i, j, A[i, j], self.cut(T))
+        return sorted(tuple(int(x) for x in g) for g in labels_to_groups(np.arange(P), part))
 
     def predict_groups(self, frame, T: str | None = None) -> list[tuple[int, ...]]:
         """Deprecated: ``predict_frames([frame])[0]``."""
