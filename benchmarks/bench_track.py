@@ -226,20 +226,14 @@ def main():
                     tracked = {T: replay(frames, idx, dets, stored, T, smooth, memory, margin, args.part == "test")
                                for T in Ts}
                     f1 = {}
-                    for T in Ts:
+                    for T in ("2/3", "1"):  # GCFF has one answer for both T: scored at each
+                        got = tracked[T if T in tracked else "2/3"]
                         per = []
                         for k, qs in idx:
                             ann = [q for q in qs if frames[q].annotated]
                             per.append(score_both([frames[q].groups for q in ann],
-                                                  [tracked[T][k, q].member_groups for q in ann])[f"T={T}"].f1)
+                                                  [got[k, q].member_groups for q in ann])[f"T={T}"].f1)
                         f1[T] = float(np.mean(per))
-                    if not has_aff:  # GCFF has one answer for both T: score it at T=1 too
-                        per = []
-                        for k, qs in idx:
-                            ann = [q for q in qs if frames[q].annotated]
-                            per.append(score_both([frames[q].groups for q in ann],
-                                                  [tracked["2/3"][k, q].member_groups for q in ann])["T=1"].f1)
-                        f1["1"] = float(np.mean(per))
                     if args.part == "test":
                         main_t = [tracked["2/3"][k, q] for k, qs in idx for q in qs]
                         sw = id_switches(main_t) / minutes

@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from .detection import Detector, as_frames
-from .neighbourhoods import components
+from .neighbourhoods import components, triu_pairs
 
 __all__ = ["GroupTracker", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
 
@@ -200,8 +200,7 @@ class GroupTracker:
     # ------------------------------------------------------------------ hysteresis
     def _hysteresis(self, ids, A) -> np.ndarray:
         cut = self.detector.cut(self.T)
-        P = len(ids)
-        a, b = np.triu_indices(P, 1)
+        a, b = triu_pairs(len(ids))
         # ids of any size: each gets a small code on first sight, one key per pair of codes
         idv = np.array([self._code.setdefault(i, len(self._code)) for i in ids], dtype=np.int64)
         lo, hi = np.minimum(idv[a], idv[b]), np.maximum(idv[a], idv[b])
