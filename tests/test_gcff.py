@@ -5,6 +5,7 @@ import functools
 import numpy as np
 import pytest
 
+from ospace_lib.baselines import gcff as G
 from ospace_lib.baselines.gcff import GCFF, MAX_EXACT_LABELS, _costs, _solve_exact, _solve_expansion, labels_to_groups
 from ospace_lib.datasets import Frame
 from ospace_lib.metrics import score_both
@@ -205,6 +206,34 @@ def test_expansion_result_is_a_local_minimum():
             moved = lab.copy()
             moved[i] = l
             assert _energy(cost, moved, h) >= e - 1e-9
+
+
+def test_expansion_by_candidates_is_the_full_scan(monkeypatch):
+    """Large problems look for a move's people among each label's candidates (costs below
+    h plus a bound on the current costs, found again when a cost passes the bound): the
+    same labels and held costs as scanning everyone, on problems that start from one
+    label a person (the first solve) and from a coarser labelling (later solves)."""
+    built = []
+    real = G._candidates
+    monkeypatch.setattr(G, "_candidates", lambda block, limit: built.append(limit) or real(block, limit))
+    rng = np.random.default_rng(5)
+    rebuilt = 0
+    for trial in range(80):
+        # a tight bound in some trials, so that it is passed and the candidates found again
+        monkeypatch.setattr(G, "_CANDIDATE_SLACK", 1.0 if trial < 40 else 0.0)
+        n = int(rng.integers(2, 40))
+        L = n if trial % 2 == 0 else int(rng.integers(1, n + 1))
+        pts = rng.uniform(0, 6, (n, 2))
+        cen = pts[rng.integers(0, n, L)] + rng.normal(0, 0.3, (L, 2))
+        block = ((pts[None] - cen[:, None]) ** 2).sum(-1) * 1e4 + rng.exponential(1e3, (L, n)) * (rng.random((L, n)) < 0.1)
+        h = float(rng.uniform(0.5, 6)) * 1e4
+        init = np.arange(n) if L == n else block.argmin(axis=0)  # later solves: near their centres
+        built.clear()
+        want = G._expand(block.tolist(), h, init.tolist())
+        got = G._expand(block.tolist(), h, init.tolist(), block)
+        assert got == want, trial
+        rebuilt += len(built) > 1
+    assert rebuilt >= 5  # the bound was passed and the candidates found again
 
 
 def test_exact_solver_option_and_its_limit():

@@ -75,7 +75,6 @@ Break Seq1 0.772 [0.770] / 0.452 [0.451], Seq2 0.944 [0.944] / 0.731 [0.731].
 
 from __future__ import annotations
 
-import bisect
 import numbers
 import warnings
 
@@ -113,8 +112,12 @@ REACH_FACTOR = 1.5
 #: one lockstep pass, without splitting or certifying (the same partitions: nothing is
 #: split); larger frames are split into neighbourhoods first.
 _SMALL_FRAME = 12
-#: Problems larger than this find the people near a label by bisection (see :func:`_expand`).
+#: Problems larger than this look for the people near a label among its candidates (see :func:`_expand`).
 _SCAN_ALL = 24
+#: Their candidates are the people costing less than ``h`` plus a bound on the current
+#: costs: the largest current cost plus this many times (it + ``h``); found again when a
+#: current cost passes the bound (any slack >= 0 gives the same labels; 1 rebuilds rarely).
+_CANDIDATE_SLACK = 1.0
 
 
 # --------------------------------------------------------------------------------------
@@ -421,16 +424,26 @@ def _solve_expansion(cost, h, init):
     return np.asarray(_expand(cost.T.tolist(), h, init)[0], dtype=np.int64)
 
 
-def _expand(CT, h, init, by_cost=None):
+def _candidates(block, limit) -> list:
+    """For each row (label) of ``block`` (L, n), the people whose cost is below ``limit``."""
+    rows, cols = np.nonzero(block < limit)
+    ends = np.cumsum(np.bincount(rows, minlength=len(block))).tolist()
+    cols = cols.tolist()
+    return [cols[s:e] for s, e in zip([0] + ends[:-1], ends)]
+
+
+def _expand(CT, h, init, block=None):
     """:func:`_solve_expansion` on ``CT[l][i]`` (person i's cost under label l, lists).
 
     Returns the labels and, for each person, the largest cost it held during the solve
     (its starting cost, or the cost of a label it moved to): what the neighbourhood
     certificate of :func:`_split_segments` needs.
 
-    ``by_cost`` (large problems): for each label, its people in order of their cost
-    under it and those costs, so that the people who may take part in a move (see
-    below) are found by bisection instead of a scan of everyone.
+    ``block`` (large problems): the same costs as an array (L, n), so that the people
+    who may take part in a move (see below) are looked for only among each label's
+    *candidates*, those whose cost under it is below ``h`` plus a bound on everyone's
+    current cost (found in one numpy pass, found again whenever a current cost passes
+    the bound), instead of among everyone.
     """
     L = len(CT)
     lab = [int(x) for x in init]
@@ -443,6 +456,9 @@ def _expand(CT, h, init, by_cost=None):
     tol = 1e-9 * h
     people = range(n)
     top = max(cur) if cur else 0.0  # never below anyone's current cost
+    if block is not None:
+        bound = top + _CANDIDATE_SLACK * (top + h)
+        cands = _candidates(block, (h + bound) * (1 + 1e-9))
     for _ in range(_MAX_CYCLES):
         moved = False
         for a in range(L):
@@ -453,19 +469,32 @@ def _expand(CT, h, init, by_cost=None):
             # part: if every member's delta is >= h, the whole label moving costs >= 0
             # and no member gains alone, so it adds exactly 0 to the move. Skipping those
             # labels changes no number (the others are visited in the same order).
-            if by_cost is None:
+            if block is None:
                 near = {lab[i] for i in people if Ca[i] - cur[i] < h}
-            else:  # only people with Ca[i] < h + cur[i] <= h + top can: a prefix of the order
-                who, costs = by_cost[a]
-                stop = bisect.bisect_left(costs, (h + top) * (1 + 1e-9))
-                near = {lab[i] for i in who[:stop] if Ca[i] - cur[i] < h}
+            else:  # only people with Ca[i] < h + cur[i] <= h + top <= h + bound can
+                if top > bound:
+                    bound = top + _CANDIDATE_SLACK * (top + h)
+                    cands = _candidates(block, (h + bound) * (1 + 1e-9))
+                near = {lab[i] for i in cands[a] if Ca[i] - cur[i] < h}
             for l in sorted(near):
                 mem = members[l]
                 if l == a or not mem:
                     continue
+                if len(mem) == 1:  # the same numbers as below, for a label of one person:
+                    i = mem[0]  # all_in = delta - h, some_in = 0 (its only member stays)
+                    dl = Ca[i] - cur[i] - h
+                    if dl < 0:
+                        total += dl
+                        switch.append(i)
+                    continue
                 Cl = CT[l]
                 deltas = [Ca[i] - Cl[i] for i in mem]
                 all_in = sum(deltas) - h  # the whole label moves to alpha, its cost saved
+                if min(deltas) >= 0:  # no member gains alone: all or nothing (some_in = 0)
+                    if all_in < 0:
+                        total += all_in
+                        switch.extend(mem)
+                    continue
                 neg = [i for i, dl in zip(mem, deltas) if dl < 0]
                 some_in = sum([dl for dl in deltas if dl < 0])
                 if len(neg) == len(mem):  # at least one member must stay: the one losing least
@@ -643,12 +672,8 @@ def _run_problems(problems, PX, PY, QX, QY, max_iter, n_frame):
             L, n, o = int(Ls[k]), int(ns[k]), int(e_off[k])
             CT = [flat[o + l * n: o + (l + 1) * n] for l in range(L)]
             history[q].append(centres[q])
-            by_cost = None
-            if n > _SCAN_ALL:
-                block = cost[o: o + L * n].reshape(L, n)
-                order = np.argsort(block, axis=1, kind="stable")
-                by_cost = list(zip(order.tolist(), np.take_along_axis(block, order, axis=1).tolist()))
-            lab, held = _expand(CT, float(hs[q]), seg[q], by_cost)
+            block = cost[o: o + L * n].reshape(L, n) if n > _SCAN_ALL else None
+            lab, held = _expand(CT, float(hs[q]), seg[q], block)
             np.maximum(held_max[q], held, out=held_max[q])
             remap = {u: r for r, u in enumerate(sorted(set(lab)))}
             new = [remap[u] for u in lab]
