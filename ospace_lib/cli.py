@@ -76,15 +76,23 @@ def cmd_predict(args):
                 raise CliError(f"{ds.name} has no published GCFF parameters (settings_gc.mat); give --stride and "
                                "--mdl, or --adapt-frames A:B to tune them on labelled frames")
             groups = GCFF(stride=stride, mdl=mdl).predict_frames(ds.frames)
-    elif args.method == "model":
+    elif args.method in ("model", "dante"):
         if not args.model:
-            raise CliError("--method model needs --model CKPT (a checkpoint file or a pretrained name)")
+            what = "a DANTE checkpoint (from train --method dante)" if args.method == "dante" else \
+                "a checkpoint file or a pretrained name"
+            raise CliError(f"--method {args.method} needs --model CKPT ({what})")
         from .registry import WEIGHTS, load, pretrained
 
         if not Path(args.model).exists() and args.model in WEIGHTS:
             det = pretrained(args.model)
         else:
             det = load(args.model)
+        if args.method == "dante":
+            from .baselines.dante import DanteDetector
+
+            if not isinstance(det, DanteDetector):
+                raise CliError(f"{args.model}: --method dante needs a DANTE checkpoint (train --method dante); "
+                               f"this is a {type(det).__name__} (use --method model for any detector)")
         if args.tuned_for:
             det.T = args.tuned_for
         if adapt is not None or args.calibrate:
@@ -178,7 +186,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.set_defaults(func=cmd_fetch)
 
     pr = sub.add_parser("predict", help="detect groups in every annotated frame, one JSON line each")
-    pr.add_argument("--method", choices=["gcff", "model"], required=True)
+    pr.add_argument("--method", choices=["gcff", "model", "dante"], required=True,
+                    help="gcff: the graph-cut baseline; model: any checkpoint (--model); dante: a DANTE "
+                         "checkpoint (--model), refused if it is another detector")
     pr.add_argument("--data", required=True, help="dataset name or folder")
     pr.add_argument("--out", required=True, help="output .jsonl file")
     pr.add_argument("--stride", type=float, help="GCFF stride in metres (default: the dataset's own)")

@@ -319,6 +319,15 @@ def test_train_and_predict_from_the_command_line(tmp_path, cocktail):
                  "--out", str(pred)]) == 0
     lines = [json.loads(x) for x in pred.read_text().splitlines()]
     assert len(lines) == len(cocktail)
+    # --method dante: the same file, and only from a DANTE checkpoint
+    again = tmp_path / "dante.jsonl"
+    assert main(["predict", "--method", "dante", "--model", str(ckpt), "--data", "CocktailParty",
+                 "--out", str(again)]) == 0
+    assert again.read_text() == pred.read_text()
+    assert main(["predict", "--method", "dante", "--model", "affinity", "--data", "CocktailParty",
+                 "--out", str(tmp_path / "no.jsonl")]) == 2
+    assert main(["predict", "--method", "dante", "--data", "CocktailParty", "--out", str(tmp_path / "no.jsonl")]) == 2
+    assert not (tmp_path / "no.jsonl").exists()
     assert main(["train", "--method", "dante", "--weighted", "--data", "CocktailParty", "--out",
                  str(tmp_path / "x.npz")]) == 2
 
