@@ -620,22 +620,49 @@ def seq_split(n: int, fractions=(0.8, 0.1, 0.1)) -> dict[str, slice]:
     return {"train": slice(0, a), "val": slice(a, b), "test": slice(b, n)}
 
 
-def sequential_folds(n: int, k: int = 5) -> list[dict[str, slice | list]]:
-    """``k`` sequential cross-validation folds (the DANTE protocol).
+def sequential_folds(n: int, k: int = 5, protocol: str = "ours") -> list[dict[str, slice | list]]:
+    """``k`` sequential cross-validation folds over ``n`` frames in time order.
 
-    Fold ``i`` tests on the i-th contiguous block; its validation block is the next one
-    (the previous one for the last fold); everything else trains. Returns, per fold,
-    ``{"test": slice, "val": slice, "train": [slice, ...]}``.
+    Fold ``i`` tests on the i-th contiguous block. Two protocols choose its validation
+    frames:
+
+    * ``"ours"`` (the ``cv5-fold<k>`` splits): the next block (the previous one for the
+      last fold); ``"val"`` is a slice.
+    * ``"dante"`` (``cv5-dante-fold<k>``, as DANTE's ``build_dataset.py`` cuts them): as
+      many frames as a block holds (its even part, ``v = 2 * (b // 2)`` for a block of
+      ``b``), *sandwiching* the test block: the ``v/2`` frames just before it and the
+      ``v/2`` just after; the first fold takes all ``v`` after, the last all ``v``
+      before. ``"val"`` is a list of slices (two pieces for the middle folds). Cocktail
+      Party's 320 frames: test blocks of 64, 64 validation frames, 192 training frames.
+
+    Everything else trains. Returns, per fold, ``{"test": slice, "val": slice or [slice,
+    ...], "train": [slice, ...]}``.
     """
-    if k < 3 or n < k:
-        raise ValueError(f"need k >= 3 and at least k frames, got k={k}, n={n}")
+    if protocol not in ("ours", "dante"):
+        raise ValueError(f"unknown fold protocol {protocol!r}: use 'ours' (validation the next block) "
+                         "or 'dante' (validation around the test block)")
+    if k < 3 or n < (2 * k if protocol == "dante" else k):
+        raise ValueError(f"need k >= 3 and at least {'2k' if protocol == 'dante' else 'k'} frames, got k={k}, n={n}")
     edges = [int(round(i * n / k)) for i in range(k + 1)]
     blocks = [slice(edges[i], edges[i + 1]) for i in range(k)]
     out = []
     for i in range(k):
-        v = i + 1 if i + 1 < k else i - 1
-        train = [blocks[j] for j in range(k) if j not in (i, v)]
-        out.append({"test": blocks[i], "val": blocks[v], "train": _merge(train)})
+        if protocol == "ours":
+            v = i + 1 if i + 1 < k else i - 1
+            train = [blocks[j] for j in range(k) if j not in (i, v)]
+            out.append({"test": blocks[i], "val": blocks[v], "train": _merge(train)})
+            continue
+        s, e = edges[i], edges[i + 1]
+        v = 2 * ((e - s) // 2)
+        if i == 0:
+            val = [slice(e, e + v)]
+        elif i == k - 1:
+            val = [slice(s - v, s)]
+        else:
+            val = [slice(s - v // 2, s), slice(e, e + v // 2)]
+        lo, hi = min(val[0].start, s), max(val[-1].stop, e)
+        train = [sl for sl in (slice(0, lo), slice(hi, n)) if sl.stop > sl.start]
+        out.append({"test": slice(s, e), "val": val, "train": train})
     return out
 
 

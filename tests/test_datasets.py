@@ -71,6 +71,25 @@ def test_splits():
         assert covered == set(range(320))
 
 
+def test_dantes_protocol_in_sequential_folds():
+    """DANTE's folds: the same test blocks, validation the 32 frames each side of the block
+    (64 after the first, 64 before the last), 192 training frames; every frame in one part."""
+    ours, dante = sequential_folds(320, 5), sequential_folds(320, 5, protocol="dante")
+    assert [f["test"] for f in dante] == [f["test"] for f in ours]
+    assert dante[0]["val"] == [slice(64, 128)] and dante[4]["val"] == [slice(192, 256)]
+    assert dante[2]["val"] == [slice(96, 128), slice(192, 224)]
+    assert dante[2]["train"] == [slice(0, 96), slice(224, 320)]
+    for f in dante:
+        parts = [f["test"], *f["val"], *f["train"]]
+        idx = sorted(i for p in parts for i in range(320)[p])
+        assert idx == list(range(320))
+        assert sum(len(range(320)[p]) for p in f["train"]) == 192
+    with pytest.raises(ValueError, match="unknown fold protocol 'sandwich'"):
+        sequential_folds(320, 5, protocol="sandwich")
+    with pytest.raises(ValueError, match="at least 2k"):
+        sequential_folds(9, 5, protocol="dante")
+
+
 def test_find_dataset_errors(tmp_path, monkeypatch):
     monkeypatch.setenv("OSPACE_DATA", str(tmp_path))
     monkeypatch.setenv("OSPACE_CACHE", str(tmp_path / "cache"))

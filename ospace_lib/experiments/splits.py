@@ -12,35 +12,9 @@ ROOM_PX_PER_M = 32
 
 
 def dante_folds(n: int, k: int = 5) -> list[dict[str, list]]:
-    """DANTE's ``k`` sequential folds: validation sandwiches the test block.
-
-    Fold ``i`` tests on the i-th contiguous block (as :func:`~ospace_lib.datasets.sequential_folds`).
-    Its validation frames are as many as a block holds (its even part, ``v = 2 * (b // 2)``
-    for a block of ``b``): the ``v/2`` frames just before the test block and the ``v/2``
-    just after it; the first fold takes all ``v`` after, the last all ``v`` before. Every
-    other frame trains. Cocktail Party's 320 frames: test blocks of 64, 64 validation
-    frames (32 + 32), 192 training frames, as DANTE's ``build_dataset.py`` cuts them.
-
-    Returns, per fold, ``{"test": slice, "val": [slice, ...], "train": [slice, ...]}``
-    (validation is two pieces for the middle folds, so it is always a list).
-    """
-    if k < 3 or n < 2 * k:
-        raise ValueError(f"need k >= 3 and at least 2k frames, got k={k}, n={n}")
-    edges = [int(round(i * n / k)) for i in range(k + 1)]
-    out = []
-    for i in range(k):
-        s, e = edges[i], edges[i + 1]
-        v = 2 * ((e - s) // 2)
-        if i == 0:
-            val = [slice(e, e + v)]
-        elif i == k - 1:
-            val = [slice(s - v, s)]
-        else:
-            val = [slice(s - v // 2, s), slice(e, e + v // 2)]
-        lo, hi = min(val[0].start, s), max(val[-1].stop, e)
-        train = [sl for sl in (slice(0, lo), slice(hi, n)) if sl.stop > sl.start]
-        out.append({"test": slice(s, e), "val": val, "train": train})
-    return out
+    """DANTE's ``k`` sequential folds, validation sandwiching the test block:
+    :func:`~ospace_lib.datasets.sequential_folds` with ``protocol="dante"``."""
+    return sequential_folds(n, k, protocol="dante")
 
 
 def split_parts(n: int, split: str) -> dict:
@@ -60,7 +34,7 @@ def split_parts(n: int, split: str) -> dict:
         k, i = int(m.group(1)), int(m.group(3))
         if not 1 <= i <= k:
             raise ValueError(f"fold {i} of {k} does not exist (folds are numbered 1..{k})")
-        f = (dante_folds(n, k) if m.group(2) else sequential_folds(n, k))[i - 1]
+        f = sequential_folds(n, k, protocol="dante" if m.group(2) else "ours")[i - 1]
         return {"train": f["train"], "val": f["val"], "test": f["test"]}
     raise ValueError(f"unknown split {split!r}: use seq80, cv5-fold1 .. cv5-fold5 or cv5-dante-fold1 .. cv5-dante-fold5")
 
