@@ -79,13 +79,13 @@ class Weights:
 WEIGHTS = {
     "affinity": Weights(
         name="affinity", file="affinity.npz", kind="ospace-affinity",
-        sha256="e828d3a993ae4bc374c3e463562b7971ab7dbe1212417509392a0a0ebe84ef45",
+        sha256="856890698f59811a1ed1a1c3f701f6f6416e9a47fccf72953b27cd26cc1b1632",
         trained_on=_TRAINED_ON.replace("; tuned", ", and 200 synthetic f-formation scenes "
                                        "(ospace_lib.beyond.scenes, seed 1); tuned"),
-        f1={"CocktailParty seq80 test": {"2/3": 0.976, "1": 0.812},
-            "CoffeeBreak/Seq1 seq80 test": {"2/3": 0.583, "1": 0.400},
+        f1={"CocktailParty seq80 test": {"2/3": 0.977, "1": 0.812},
+            "CoffeeBreak/Seq1 seq80 test": {"2/3": 0.758, "1": 0.400},
             "CoffeeBreak/Seq2 seq80 test": {"2/3": 0.963, "1": 0.922},
-            "SALSA seq80 test": {"2/3": 0.847, "1": 0.694}},
+            "SALSA seq80 test": {"2/3": 0.848, "1": 0.695}},
         description="The detector put forward (beyond-affinity): gradient-boosted trees score every pair of "
                     "people, average linkage cuts them into groups. Any room, any floor frame; no room map. "
                     "In a new room: det.calibrate(frames) picks the cut from unlabelled frames, "

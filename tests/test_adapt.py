@@ -89,16 +89,22 @@ def test_adapt_refuses_unlabelled_frames(load_named):
         det.adapt([bare])
 
 
-def test_adapted_beats_zero_shot_on_a_held_out_room(cp_only, load_named):
+def test_adapted_beats_zero_shot_on_a_held_out_room(load_named):
     # The protocol (reports/results.md, "A new room") finds the adapted detector above the
     # zero-shot one in Coffee Break Seq2's room at T=1 (and not at T=2/3, where it claims
-    # nothing): so here, for a detector that has seen Cocktail Party only, adapted on the
-    # room's first 10 frames and scored on the frames after the first 20.
-    ds = load_named("CoffeeBreak/Seq2")
+    # nothing): the same here, live, for the detector the protocol trains without Coffee
+    # Break (every other dataset and the synthetic scenes), adapted on the room's first 10
+    # frames and scored on the frames after the first 20.
+    from ospace_lib.experiments import beyond as B
+
+    data = {n: load_named(n) for n in B.ALL_DATASETS}
+    kept = [n for n in B.ALL_DATASETS if n not in B.LODO["CoffeeBreak"]]
+    det = AffinityDetector(seed=0).fit(*B._pair_training(data, kept))
+    ds = data["CoffeeBreak/Seq2"]
     later = ds.frames[20:]
     truth = [f.groups for f in later]
-    new = cp_only.adapt(ds.frames[:10])
-    zero = f1_at(truth, cp_only.predict_frames(later, T="1"), "1")
+    new = det.adapt(ds.frames[:10])
+    zero = f1_at(truth, det.predict_frames(later, T="1"), "1")
     adapted = f1_at(truth, new.predict_frames(later, T="1"), "1")
     assert adapted > zero + 0.01, (zero, adapted)
 

@@ -39,8 +39,12 @@ from .linkage import average_link
 __all__ = ["pair_features", "pair_targets", "average_link", "AffinityDetector", "FeatureCache", "FEATURES",
            "GCFF_GRID", "CHECKPOINT_KIND"]
 
-#: GCFF parameters (stride m, mdl m²) whose co-membership is a pair feature.
-GCFF_GRID = tuple((s, m) for s in (0.5, 0.7, 0.9) for m in (1.0, 3.0, 6.0))
+#: GCFF parameters (stride m, mdl m²) whose co-membership is a pair feature. Label costs
+#: of 6 m² as well (nine settings) score the same when the model is chosen (the left-out
+#: datasets, Cocktail Party's fold validation blocks, the validation parts) but cost a third
+#: of the time in a crowd, where they join everyone into one large neighbourhood
+#: (``benchmarks/gcff_grid_variants.py``).
+GCFF_GRID = tuple((s, m) for s in (0.5, 0.7, 0.9) for m in (1.0, 3.0))
 #: Metres: the pair detector scores only pairs closer than this, and the pairs that
 #: some GCFF setting of :data:`GCFF_GRID` puts in one group; every other pair is taken
 #: to be below the cut (see :meth:`AffinityDetector.predict`; on every frame of the four
