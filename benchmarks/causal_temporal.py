@@ -3,7 +3,7 @@
 Cocktail Party's tracks run at 15 Hz (25,052 frames); every 75th frame is annotated. A
 causal model may look at the seconds *before* an annotated frame. This script adds, to
 each pair's single-frame features, what the pair did over the past ``W`` seconds (every
-5th tracked frame): how often GCFF put the two together at each of its nine settings,
+5th tracked frame): how often GCFF put the two together at each setting of the pair features' grid,
 their mean distance, mean mutual facing, the share of frames they stood within 2 m, and
 the share of frames both were tracked. The trees are trained as the put-forward detector
 is (the training parts of every dataset; the other datasets have no dense tracks, so their
