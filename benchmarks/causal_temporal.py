@@ -13,7 +13,8 @@ printed beside it.
 
     python benchmarks/causal_temporal.py [--seconds 3 10]
 
-Measured on the 2-core CPU (about 7 minutes, other jobs running), F1 T=2/3 / T=1, fold means:
+Measured on the 2-core CPU with the earlier nine-setting grid (about 7 minutes, other jobs
+running), F1 T=2/3 / T=1, fold means:
 single frame 0.875 / 0.692 (validation), 0.851 / 0.659 (test); past 3 s 0.876 / 0.702, 0.823 / 0.638;
 past 10 s 0.890 / 0.712, 0.829 / 0.623. Validation rises, test falls (fold 3: 0.802 -> 0.642 at
 T=2/3, where the cut tuned on validation moves): not put forward.

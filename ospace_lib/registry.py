@@ -133,8 +133,8 @@ def pretrained(name: str = "affinity", *, T=None, calibrate_on=None):
     calibrate_on : sequence of Frame, optional
         Frames of the room the detector will work in, labels not needed: its cuts are
         then chosen from them (``det.calibrate(frames)``, the label-free rule that beat
-        the trained cut when each dataset was left out of training: mean F1 0.815 / 0.566
-        against 0.805 / 0.536). Without them the cuts are those tuned on the training
+        the trained cut when each dataset was left out of training: mean F1 0.829 / 0.590
+        against 0.805 / 0.549). Without them the cuts are those tuned on the training
         datasets' validation frames. Deterministic either way.
     """
     if name not in WEIGHTS:

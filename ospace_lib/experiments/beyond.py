@@ -43,7 +43,7 @@ LODO = {"CocktailParty": ("CocktailParty",), "CoffeeBreak": ("CoffeeBreak/Seq1",
         "SALSA": ("SALSA",)}
 #: Synthetic f-formation scenes (:mod:`ospace_lib.beyond.scenes`, default parameters) added to
 #: every training set of the put-forward pair model, and their seed. Chosen by the
-#: leave-one-dataset-out mean (zero-shot 0.718 / 0.474 without them, 0.805 / 0.536 with
+#: leave-one-dataset-out mean (zero-shot 0.720 / 0.447 without them, 0.805 / 0.549 with
 #: them); they also stop ``n_people`` from naming the training dataset. Their cost on
 #: Cocktail Party's own folds is reported beside, as ``beyond-affinity-no-scenes``.
 SYNTHETIC_SCENES = 200
