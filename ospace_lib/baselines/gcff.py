@@ -456,9 +456,7 @@ def _expand(CT, h, init, block=None):
     tol = 1e-9 * h
     people = range(n)
     top = max(cur) if cur else 0.0  # never below anyone's current cost
-    if block is not None:
-        bound = top + _CANDIDATE_SLACK * (top + h)
-        cands = _candidates(block, (h + bound) * (1 + 1e-9))
+    bound = -np.inf  # block: the candidates are found at the first label, and again when top passes it
     for _ in range(_MAX_CYCLES):
         moved = False
         for a in range(L):
