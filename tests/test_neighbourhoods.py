@@ -158,6 +158,24 @@ def test_a_crowd_of_150_runs_and_splits(affinity):
     assert gc.labels.shape == (150,) and len(gc.groups) >= 0.6 * len(truth)
 
 
+def test_a_small_frame_is_scored_whole(affinity):
+    """Up to SMALL_FRAME people every pair is scored, with the whole frame's numbers
+    (here people far apart: the neighbourhood path would score none of the far pairs)."""
+    from ospace_lib.beyond.affinity import SMALL_FRAME
+
+    xy, yaw, _ = synthetic_crowd(SMALL_FRAME, spacing=8.0, seed=3)
+    whole = ospace_lib.pretrained("affinity")
+    whole.split = False
+    d, w = affinity.predict(xy, yaw), whole.predict(xy, yaw)
+    assert np.array_equal(d.extras["affinity"], w.extras["affinity"])
+    assert d.groups == w.groups
+    far = np.linalg.norm(xy[:, None] - xy[None], axis=2) > PAIR_REACH
+    assert far.any() and (d.extras["affinity"][far] > 0).all()
+    xy2, yaw2, _ = synthetic_crowd(SMALL_FRAME + 1, spacing=8.0, seed=3)   # one more: neighbourhoods
+    far2 = np.linalg.norm(xy2[:, None] - xy2[None], axis=2) > PAIR_REACH
+    assert far2.any() and (affinity.predict(xy2, yaw2).extras["affinity"][far2] == 0).any()
+
+
 def test_predict_by_neighbourhood_lets_the_heatmap_detector_see_a_crowd():
     anyroom = ospace_lib.pretrained("anyroom")
     xy, yaw, truth = synthetic_crowd(60, spacing=6.0, seed=2)

@@ -50,6 +50,9 @@ GCFF_GRID = tuple((s, m) for s in (0.5, 0.7, 0.9) for m in (1.0, 3.0))
 #: to be below the cut (see :meth:`AffinityDetector.predict`; on every frame of the four
 #: datasets, no pair this far apart scores above 0.002).
 PAIR_REACH = 6.0
+#: Frames of up to this many people are scored whole (every pair, one average linkage):
+#: the whole frame's computation itself, and cheaper there than finding neighbourhoods.
+SMALL_FRAME = 12
 #: Strides (m) at which the distance of two people's o-space proposals is a feature.
 PROPOSAL_STRIDES = (0.5, 0.7, 0.9)
 FEATURES = (("distance", "facing_sum", "facing_product", "side_sum", "relative_orientation",
@@ -99,18 +102,27 @@ def pair_features(xy, yaw, gcff_grid=GCFF_GRID, gcff_iter: int = 10, *,
     if validate:
         xy, yaw = check_positions(xy, yaw)
     P = len(xy)
-    i, j = np.triu_indices(P, 1)
-    if len(i) == 0:
-        return np.zeros((0, len(FEATURES) - len(GCFF_GRID) + len(gcff_grid))), i, j
-    D = np.linalg.norm(xy[:, None] - xy[None], axis=2)
-    np.fill_diagonal(D, np.inf)
-    rank = np.argsort(np.argsort(D, axis=1, kind="stable"), axis=1, kind="stable")
-    nearest = D.min(axis=1)
+    if P < 2:
+        e = np.zeros(0, dtype=np.int64)
+        return np.zeros((0, len(FEATURES) - len(GCFF_GRID) + len(gcff_grid))), e, e
     if split:
         labels = _gcff_labels(xy, yaw, tuple(gcff_grid), gcff_iter)
     else:
         labels = [GCFF(stride=st, mdl=m, max_iter=gcff_iter, split=False).partition(xy, yaw, validate=False)
                   for st, m in gcff_grid]
+    return _frame_rows(xy, yaw, labels)
+
+
+def _frame_rows(xy, yaw, labels) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`pair_features` of every pair of a frame of two or more people, given the
+    GCFF labels of each setting: the frame-level quantities from the whole (P, P)
+    matrix of distances."""
+    P = len(xy)
+    i, j = np.triu_indices(P, 1)
+    D = np.linalg.norm(xy[:, None] - xy[None], axis=2)
+    np.fill_diagonal(D, np.inf)
+    rank = np.argsort(np.argsort(D, axis=1, kind="stable"), axis=1, kind="stable")
+    nearest = D.min(axis=1)
     return _pair_rows(xy, yaw, i, j, rank[i, j], rank[j, i], nearest, P, labels), i, j
 
 
@@ -641,8 +653,12 @@ class AffinityDetector(Detector):
         if P < 2:
             e = np.zeros(0, dtype=np.int64)
             return [np.arange(P)] * len(thresholds), (e, e, np.zeros(0))
-        hood = _Neighbours(xy, PAIR_REACH)
         labels = _gcff_labels(xy, yaw, self.gcff_grid, self.gcff_iter)
+        if P <= SMALL_FRAME:  # a few people: every pair scored, as on the whole frame
+            X, i, j = _frame_rows(xy, yaw, labels)
+            prob = self._probabilities(X)
+            return [average_link(P, prob, thr) for thr in thresholds], (i, j, prob)
+        hood = _Neighbours(xy, PAIR_REACH)
         # the pairs scored: closer than PAIR_REACH, or together in some GCFF setting
         key = np.unique(np.concatenate([hood.i * P + hood.j, _together_keys(labels, P)]))
         i, j = key // P, key % P
@@ -693,7 +709,9 @@ class AffinityDetector(Detector):
         its members' o-space proposals, :attr:`stride` metres in front of them;
         ``extras["affinity"]`` holds the (P, P) same-group probabilities (1 on the diagonal).
 
-        Neighbourhoods (:attr:`split`, default): only the pairs closer than
+        A frame of up to :data:`SMALL_FRAME` people is scored whole: every pair, one
+        average linkage, the whole frame's computation (GCFF solved for all settings in
+        one pass). Larger frames, by neighbourhoods (:attr:`split`, default): only the pairs closer than
         :data:`PAIR_REACH` (6 m) and the pairs some GCFF setting of the features puts
         together are scored, and the pairs farther apart that linkage needs (``extras["affinity"]``
         is 0 for the others); GCFF runs
