@@ -236,6 +236,26 @@ def test_expansion_by_candidates_is_the_full_scan(monkeypatch):
     assert rebuilt >= 5  # the bound was passed and the candidates found again
 
 
+def test_small_frames_solve_every_setting_at_once_with_the_same_labels():
+    """Up to _SMALL_FRAME people, every setting is solved in one dense pass: the same
+    labels, number for number, as each setting's whole-frame loop, crowded frames (where
+    people hide one another) included."""
+    from ospace_lib.neighbourhoods import synthetic_crowd
+
+    grid = [(0.5, 1.0), (0.7, 3.0), (0.9, 1.0), (0.2, 0.7), (0.6, 8.0)]
+    hidden = 0
+    for s in range(60):
+        P = 2 + s % (G._SMALL_FRAME - 1)
+        xy, yaw, _ = synthetic_crowd(P, spacing=1.0 + (s % 4) * 0.75, seed=s)
+        got = G._split_segments(xy, yaw, grid, 10)
+        for (stride, mdl), lab in zip(grid, got):
+            assert np.array_equal(lab, GCFF(stride, mdl, split=False)._segment(xy, yaw)), (s, stride, mdl)
+        pos = xy * 100
+        prop = pos + 70 * np.c_[np.cos(yaw), np.sin(yaw)]
+        hidden += bool((_costs(prop, pos, prop, 3e4) > ((prop[:, None] - prop[None]) ** 2).sum(-1)).any())
+    assert hidden >= 10  # the visibility penalty is exercised
+
+
 def test_exact_solver_option_and_its_limit():
     m = GCFF(0.7, 3.0, solver="exact")
     xy = [[0.0, 0.0], [1.4, 0.0], [10.0, 5.0], [10.0, 6.4]]

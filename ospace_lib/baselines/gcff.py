@@ -109,7 +109,7 @@ _MAX_CYCLES = 1000
 #: ``REACH_FACTOR * sqrt(mdl)`` share one (see "Neighbourhoods" in the module docstring).
 REACH_FACTOR = 1.5
 #: Up to this many people every setting is solved on the whole frame, all settings in
-#: one lockstep pass, without splitting or certifying (the same partitions: nothing is
+#: one dense pass (:func:`_run_small`), without splitting or certifying (the same partitions: nothing is
 #: split); larger frames are split into neighbourhoods first.
 _SMALL_FRAME = 12
 #: Problems larger than this look for the people near a label among its candidates (see :func:`_expand`).
@@ -697,6 +697,76 @@ def _run_problems(problems, PX, PY, QX, QY, max_iter, n_frame):
     return seg, [np.vstack(h) for h in history], held_max
 
 
+def _dense_costs(PX, PY, QX, QY, CX, CY, h):
+    """:func:`_costs` of several whole-frame problems at once: problem ``a``'s proposals
+    ``PX[a], PY[a]`` (P,), label centres ``CX[a], CY[a]`` (L,) (rows past a problem's own
+    labels may be NaN: they cost NaN and hide no one), people at ``QX, QY`` (P,), label cost
+    ``h[a]``. Returns (A, L, P): the same floating-point operations, in the same order, as
+    :func:`_costs` on each problem alone (the occluders summed along a contiguous row of
+    length P, as there), so the same bits."""
+    dx = PX[:, None, :] - CX[:, :, None]
+    dy = PY[:, None, :] - CY[:, :, None]
+    cost = dx * dx + dy * dy  # (A, L, P)
+    qx = QX[None, None, :] - CX[:, :, None]
+    qy = QY[None, None, :] - CY[:, :, None]
+    n = np.sqrt(qx * qx + qy * qy)  # (A, L, P)
+    inside = cost < h[:, None, None]
+    pair = inside[..., :, None] & inside[..., None, :] & (n[..., :, None] > n[..., None, :])  # k farther than j
+    if not pair.any():
+        return cost
+    safe = np.where(n > 0, n, 1.0)
+    ux, uy = qx / safe, qy / safe
+    cos = ux[..., :, None] * ux[..., None, :] + uy[..., :, None] * uy[..., None, :]  # (A, L, k, j)
+    hidden = pair & (cos > _VIS_COS)
+    if not hidden.any():
+        return cost
+    expo = np.where(hidden, cos * (n[..., :, None] / safe[..., None, :]), 0.0)
+    expo = np.minimum(expo, _VIS_MAX_EXPONENT)
+    pen = np.where(hidden, _VIS_BASE ** expo, 0.0).sum(axis=-1)
+    return cost + pen
+
+
+def _run_small(PX, PY, QX, QY, hs, max_iter):
+    """GCFF's solves (:meth:`GCFF._segment`'s loop) of a few people for several settings
+    at once, each on the whole frame: row ``a`` of ``PX, PY`` is setting ``a``'s proposals,
+    ``hs[a]`` its label cost. One dense cost pass serves every setting still moving, and
+    one weighted count moves all their centres (each label's sum in its members' order,
+    as :meth:`GCFF._segment` adds them)."""
+    S, P = PX.shape
+    seg = [list(range(P)) for _ in range(S)]
+    CX, CY = PX.copy(), PY.copy()  # (active, labels): each problem's centres, NaN past its own
+    active = list(range(S))
+    for _ in range(max_iter):
+        if not active:
+            break
+        act = np.asarray(active)
+        cost = _dense_costs(PX[act], PY[act], QX, QY, CX, CY, hs[act])
+        still, labs, ks = [], [], []
+        for r, a in enumerate(active):
+            n_lab = len(set(seg[a]))
+            lab = _expand(cost[r, :n_lab].tolist(), float(hs[a]), seg[a])[0]
+            remap = {u: k for k, u in enumerate(sorted(set(lab)))}
+            new = [remap[u] for u in lab]
+            if new != seg[a]:
+                still.append(r)
+            seg[a] = new
+            labs.append(new)
+            ks.append(len(remap))
+        if not still:
+            break
+        # the new centres of every problem still moving: the mean of its labels' proposals
+        keep = np.asarray(still)
+        L = max(ks[r] for r in still)
+        idx = (np.asarray([labs[r] for r in still]) + (np.arange(len(keep)) * L)[:, None]).reshape(-1)
+        tot = len(keep) * L
+        cnt = np.bincount(idx, minlength=tot).astype(float)
+        with np.errstate(invalid="ignore"):  # labels past a problem's own: 0 / 0, NaN as wanted
+            CX = (np.bincount(idx, weights=PX[act[keep]].reshape(-1), minlength=tot) / cnt).reshape(len(keep), L)
+            CY = (np.bincount(idx, weights=PY[act[keep]].reshape(-1), minlength=tot) / cnt).reshape(len(keep), L)
+        active = [active[r] for r in still]
+    return [np.asarray(x, dtype=np.int64) for x in seg]
+
+
 def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
     """GCFF's labels of one frame for each ``(stride, mdl)`` of ``settings``, neighbourhood
     by neighbourhood; the same partitions as :meth:`GCFF._segment` on the whole frame.
@@ -731,9 +801,8 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
     QX, QY = pos[:, 0].copy(), pos[:, 1].copy()
     if P <= _SMALL_FRAME:
         # a small frame: every setting solved on the whole frame (nothing split, nothing to
-        # certify), all of them in one lockstep pass (one numpy call serves them all)
-        seg, _, _ = _run_problems([(s, np.arange(P), hs[s]) for s in range(S)], PX, PY, QX, QY, max_iter, P)
-        return [np.asarray(a, dtype=np.int64) for a in seg]
+        # certify), all of them together: one dense cost pass (:func:`_run_small`)
+        return _run_small(PX, PY, QX, QY, np.asarray(hs, dtype=float), max_iter)
     solved = [{} for _ in range(S)]  # tuple(members) -> (labels, history, held)
     while True:
         todo = []
