@@ -1,0 +1,293 @@
+"""Why the new-room targets resist: bounds on the cut, and the adaptations tried.
+
+Two targets of the new-room protocol are not met: adapted on 10 frames, at least GCFF
+tuned on the same 10 frames on every dataset at both T; and at 0.2 m / 30 degrees of
+tracker noise, at most 0.05 of F1 lost. This script asks how far the pair model's own
+probabilities could go, with the detectors ``make reproduce`` trains (each room left out:
+:data:`~ospace_lib.experiments.beyond.LODO`):
+
+1. **The cut in hindsight.** On each room's scored frames (after the first 20), the
+   zero-shot and the 10-frame adapted detector at their own cuts, and at the single cut
+   that scores best on those frames themselves (no rule that only re-cuts the same
+   probabilities can beat it), beside GCFF tuned on the same 10 frames.
+2. **Other adaptations** on the first k = 5, 10, 20 frames, scored on the same frames:
+   ``det.adapt`` as it is; the same candidates chosen by leave-one-frame-out F1 instead
+   of F1 on the frames they were fitted on, with "leave the detector as it is" among them;
+   boosting 20 more trees (depth 2, shrinkage 0.1) on the room's labelled pairs, on top of
+   the frozen model, the cut chosen on out-of-fold probabilities; and the co-membership of
+   GCFF tuned on the same frames (one column a T) added to the calibration's GCFF columns.
+3. **Noise.** The put-forward detector on Cocktail Party's test frames perturbed by 0.2 m
+   and 30 degrees (the report's five draws): as it is, with the label-free cut chosen
+   from the validation frames perturbed the same way (unlabelled, not the scored frames),
+   and with the best cut of each draw in hindsight.
+
+Not a test: about ten minutes on the 2-core CPU (three trainings).
+
+    python benchmarks/newroom_bounds.py [--json out.json]
+"""
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+TS = ("2/3", "1")
+CUTS = tuple(np.round(np.arange(0.05, 0.951, 0.025), 3))   # finer than the detector's grid
+
+
+def f1s(truth_frames, groups):
+    from ospace_lib.metrics import score_both
+
+    s = score_both([f.groups for f in truth_frames], groups)
+    return [s[f"T={T}"].f1 for T in TS]
+
+
+def scored(det, frames, cache, probs=None):
+    probs = det.frame_probabilities(frames, cache) if probs is None else probs
+    return [f1s(frames, det.predict_frames(frames, T=T, probabilities=probs))[k] for k, T in enumerate(TS)]
+
+
+def hindsight(frames, probs):
+    """The best single cut of :data:`CUTS` on these frames, each T."""
+    from ospace_lib.beyond.adapt import sweep_cuts
+
+    table = [f1s(frames, g) for g in sweep_cuts(frames, probs, CUTS).values()]
+    return np.max(table, axis=0).tolist()
+
+
+# --------------------------------------------------------------------------- adaptations tried
+
+def _fit(det, frames, feats, raw, ridge, n_gcff, extra=None):
+    """(calibration, cuts) of ``det.adapt``'s rung ``ridge`` (None: leave the detector as it is)."""
+    from ospace_lib.beyond.adapt import (_pair_targets, _pick, apply_calibration, fit_calibration,
+                                         label_free_thresholds, sweep_cuts)
+    from ospace_lib.detection import T_KEYS
+
+    if ridge is None:
+        return None, dict(det.thresholds_), raw
+    G = [X[:, -n_gcff:] if extra is None else np.hstack([X[:, -n_gcff:], e]) for X, e in
+         zip(feats, extra if extra is not None else [None] * len(feats))]
+    if np.isfinite(ridge):
+        cal = fit_calibration(np.concatenate(raw), np.vstack(G), np.concatenate([_pair_targets(f) for f in frames]),
+                              ridge)
+        probs = [apply_calibration(cal, p, g) for p, g in zip(raw, G)]
+    else:
+        cal, probs = None, raw
+    lf, _ = label_free_thresholds(frames, probs, feats, n_gcff, det.CUTS)
+    table = {t: dict(zip(T_KEYS, f1s(frames, g))) for t, g in sweep_cuts(frames, probs, det.CUTS).items()}
+    return cal, {T: float(_pick(table, T, lf[T])) for T in T_KEYS}, probs
+
+
+def _groups(frames, probs, cuts):
+    from ospace_lib.beyond.linkage import average_link
+    from ospace_lib.groups import labels_to_groups
+
+    return {T: [labels_to_groups(f.ids, average_link(f.n_people, p, cuts[T])) for f, p in zip(frames, probs)]
+            for T in TS}
+
+
+def cross_validated(det, frames, test, cache):
+    """``adapt``'s rungs and "as it is", chosen by leave-one-frame-out F1 (both T summed)."""
+    from ospace_lib.beyond.adapt import ADAPT_RIDGES, apply_calibration
+
+    n_gcff = len(det.gcff_grid)
+    frames = [f for f in frames if f.n_people >= 2]
+    feats = [det._features(f, cache) for f in frames]
+    raw = det.frame_probabilities(frames, cache)
+    rungs = (None,) + tuple(reversed(ADAPT_RIDGES))          # simplest first: ties go to it
+    score = []
+    for ridge in rungs:
+        pred = {T: [None] * len(frames) for T in TS}
+        for h in range(len(frames)):
+            keep = [i for i in range(len(frames)) if i != h]
+            cal, cuts, _ = _fit(det, [frames[i] for i in keep], [feats[i] for i in keep], [raw[i] for i in keep],
+                                ridge, n_gcff)
+            p = raw[h] if cal is None else apply_calibration(cal, raw[h], feats[h][:, -n_gcff:])
+            for T, g in _groups([frames[h]], [p], cuts).items():
+                pred[T][h] = g[0]
+        score.append(sum(f1s(frames, pred[T])[k] for k, T in enumerate(TS)))
+    ridge = rungs[int(np.argmax(np.round(score, 9)))]
+    cal, cuts, _ = _fit(det, frames, feats, raw, ridge, n_gcff)
+    tf = [det._features(f, cache) for f in test]
+    tp = det.frame_probabilities(test, cache)
+    tp = tp if cal is None else [apply_calibration(cal, p, X[:, -n_gcff:]) for p, X in zip(tp, tf)]
+    g = _groups(test, tp, cuts)
+    return [f1s(test, g[T])[k] for k, T in enumerate(TS)]
+
+
+def _boost(X, s0, y, trees=20, rate=0.1, depth=2, leaf=20):
+    from sklearn.tree import DecisionTreeRegressor
+
+    out, s = [], s0.copy()
+    for _ in range(trees):
+        p = 1.0 / (1.0 + np.exp(-np.clip(s, -35, 35)))
+        w = np.maximum(p * (1 - p), 1e-6)
+        t = DecisionTreeRegressor(max_depth=depth, min_samples_leaf=leaf, random_state=0).fit(X, (y - p) / w,
+                                                                                            sample_weight=w)
+        s = s + rate * t.predict(X)
+        out.append(t)
+    return out
+
+
+def _boosted(trees, X, s0, rate=0.1):
+    s = s0 + rate * sum(t.predict(X) for t in trees) if trees else s0
+    return 1.0 / (1.0 + np.exp(-np.clip(s, -35, 35)))
+
+
+def refit_trees(det, frames, test, cache, folds=5):
+    """20 more trees on the room's labelled pairs; the cut chosen on out-of-fold probabilities."""
+    from ospace_lib.beyond.adapt import _logit, _pair_targets, _pick, label_free_thresholds, sweep_cuts
+
+    frames = [f for f in frames if f.n_people >= 2]
+    feats = [det._features(f, cache) for f in frames]
+    raw = [_logit(p) for p in det.frame_probabilities(frames, cache)]
+    ys = [_pair_targets(f) for f in frames]
+    fold = np.arange(len(frames)) % min(folds, len(frames))
+    oof = [None] * len(frames)
+    for h in np.unique(fold):
+        tr = np.flatnonzero(fold != h)
+        trees = _boost(np.vstack([feats[i] for i in tr]), np.concatenate([raw[i] for i in tr]),
+                       np.concatenate([ys[i] for i in tr]))
+        for i in np.flatnonzero(fold == h):
+            oof[i] = _boosted(trees, feats[i], raw[i])
+    lf, _ = label_free_thresholds(frames, oof, feats, len(det.gcff_grid), det.CUTS)
+    table = {t: dict(zip(TS, f1s(frames, g))) for t, g in sweep_cuts(frames, oof, det.CUTS).items()}
+    cuts = {T: float(_pick(table, T, lf[T])) for T in TS}
+    trees = _boost(np.vstack(feats), np.concatenate(raw), np.concatenate(ys))
+    tp = [_boosted(trees, det._features(f, cache), _logit(p))
+          for f, p in zip(test, det.frame_probabilities(test, cache))]
+    g = _groups(test, tp, cuts)
+    return [f1s(test, g[T])[k] for k, T in enumerate(TS)]
+
+
+def tuned_gcff_column(det, frames, test, cache):
+    """``adapt`` with the co-membership of GCFF tuned on the frames (one column a T) among
+    the calibration's GCFF columns."""
+    from ospace_lib.baselines.gcff import GCFF
+    from ospace_lib.beyond.adapt import ADAPT_RIDGES, apply_calibration
+    from ospace_lib.reference import FIXED_GCFF
+
+    n_gcff = len(det.gcff_grid)
+    frames = [f for f in frames if f.n_people >= 2]
+    tuned = [GCFF(**FIXED_GCFF).tune(frames, T=T) for T in TS]
+
+    def column(fs):
+        out = []
+        for f in fs:
+            i, j = np.triu_indices(f.n_people, 1)
+            labs = [g.partition(f.xy, f.yaw) for g in tuned]
+            out.append(np.column_stack([(lab[i] == lab[j]).astype(float) for lab in labs]))
+        return out
+
+    feats = [det._features(f, cache) for f in frames]
+    raw = det.frame_probabilities(frames, cache)
+    extra = column(frames)
+    best = None
+    for ridge in reversed(ADAPT_RIDGES):                     # ties to the stronger penalty, as adapt
+        cal, cuts, probs = _fit(det, frames, feats, raw, ridge, n_gcff, extra)
+        s = round(sum(f1s(frames, g)[k] for k, (T, g) in enumerate(_groups(frames, probs, cuts).items())), 9)
+        if best is None or s > best[0]:
+            best = (s, cal, cuts)
+    _, cal, cuts = best
+    tf = [det._features(f, cache) for f in test]
+    tp = det.frame_probabilities(test, cache)
+    if cal is not None:
+        tp = [apply_calibration(cal, p, np.hstack([X[:, -n_gcff:], e])) for p, X, e in zip(tp, tf, column(test))]
+    g = _groups(test, tp, cuts)
+    return [f1s(test, g[T])[k] for k, T in enumerate(TS)]
+
+
+def main():
+    import ospace_lib
+    from ospace_lib import load_dataset
+    from ospace_lib.baselines.gcff import GCFF
+    from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
+    from ospace_lib.beyond.scenes import perturb_frame
+    from ospace_lib.experiments.beyond import ALL_DATASETS, LODO, _pair_training
+    from ospace_lib.experiments.newroom import DATASETS, FIRST, KS
+    from ospace_lib.experiments.robustness import HEADLINE, perturbed_sets
+    from ospace_lib.experiments.splits import split_parts
+    from ospace_lib.reference import FIXED_GCFF
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    warnings.filterwarnings("ignore", category=RuntimeWarning)
+    data = {n: load_dataset(n) for n in ALL_DATASETS}
+    cache = FeatureCache()
+    lodo = {}
+    for left, names in LODO.items():
+        det = AffinityDetector(seed=0).fit(*_pair_training(data, [n for n in ALL_DATASETS if n not in names]),
+                                           cache=cache)
+        lodo.update({n: det for n in names})
+    out = {"hindsight": {}, "variants": {}, "noise": {}}
+
+    print("## 1. The cut in hindsight, on the frames after the first 20 (F1 T=2/3 / T=1)\n")
+    print("| dataset | zero-shot | its best cut | k=10 | its best cut | GCFF tuned on the 10 |")
+    print("|---|---|---|---|---|---|")
+    fmt = lambda v: f"{v[0]:.3f} / {v[1]:.3f}"  # noqa: E731
+    for name in DATASETS:
+        frames = data[name].frames
+        test, det = frames[FIRST:], lodo[name]
+        a10 = det.adapt(frames[:10], cache=cache)
+        row = {}
+        for key, d in (("zero-shot", det), ("k=10", a10)):
+            probs = d.frame_probabilities(test, cache)
+            row[key], row[key + " best cut"] = scored(d, test, cache, probs), hindsight(test, probs)
+        fixed = GCFF(**FIXED_GCFF)
+        row["GCFF k=10"] = [f1s(test, fixed.tune(frames[:10], T=T).predict_frames(test))[k] for k, T in enumerate(TS)]
+        out["hindsight"][name] = row
+        print(f"| {name} | {fmt(row['zero-shot'])} | {fmt(row['zero-shot best cut'])} | {fmt(row['k=10'])} | "
+              f"{fmt(row['k=10 best cut'])} | {fmt(row['GCFF k=10'])} |", flush=True)
+
+    print("\n## 2. Adaptations tried, mean over the four datasets (and the k=10 cells below GCFF k=10)\n")
+    methods = {"adapt (as committed)": lambda d, fr, te: scored(d.adapt(fr, cache=cache), te, cache),
+               "leave-one-frame-out choice": lambda d, fr, te: cross_validated(d, fr, te, cache),
+               "20 more trees": lambda d, fr, te: refit_trees(d, fr, te, cache),
+               "tuned GCFF column": lambda d, fr, te: tuned_gcff_column(d, fr, te, cache)}
+    print("| adaptation | " + " | ".join(f"k={k}" for k in KS) + " | k=10 cells below GCFF k=10 |")
+    print("|---|" + "---|" * len(KS) + "---|")
+    for label, fn in methods.items():
+        cells = {name: {k: fn(lodo[name], data[name].frames[:k], data[name].frames[FIRST:]) for k in KS}
+                 for name in DATASETS}
+        means = [np.mean([cells[n][k] for n in DATASETS], axis=0).tolist() for k in KS]
+        below = [f"{n} T={T}" for n in DATASETS for i, T in enumerate(TS)
+                 if cells[n][10][i] < out["hindsight"][n]["GCFF k=10"][i]]
+        out["variants"][label] = {"cells": {n: {str(k): v for k, v in c.items()} for n, c in cells.items()},
+                                  "means": dict(zip(map(str, KS), means)), "below_gcff_k10": below}
+        print(f"| {label} | " + " | ".join(fmt(m) for m in means) + f" | {', '.join(below) or 'none'} |", flush=True)
+
+    print("\n## 3. Noise: Cocktail Party's test frames at 0.2 m / 30 degrees (five draws)\n")
+    det = ospace_lib.pretrained("affinity")
+    cp = data["CocktailParty"]
+    parts = split_parts(len(cp), "seq80")
+    test = list(cp.frames[parts["test"]])
+    draws = perturbed_sets(test, draws=5, seed=0)[HEADLINE]
+    rng = np.random.default_rng(7)
+    val = [perturb_frame(f, rng, HEADLINE[0], np.radians(HEADLINE[1])) for f in cp.frames[parts["val"]]]
+    clean = scored(det, test, None)
+    rows = {"clean": clean,
+            "as it is": np.mean([scored(det, fr, None) for fr in draws], axis=0).tolist(),
+            "label-free cut from noisy validation frames": np.mean([scored(det.calibrate(val), fr, None)
+                                                                    for fr in draws], axis=0).tolist(),
+            "best cut of each draw, in hindsight": np.mean([hindsight(fr, det.frame_probabilities(fr))
+                                                            for fr in draws], axis=0).tolist()}
+    out["noise"] = rows
+    print("| detector | F1 | lost at T=2/3 |")
+    print("|---|---|---|")
+    for k, v in rows.items():
+        print(f"| {k} | {fmt(v)} | {clean[0] - v[0]:.3f} |")
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
