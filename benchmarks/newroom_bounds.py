@@ -19,11 +19,12 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
 3. **Noise.** The put-forward detector on Cocktail Party's test frames perturbed by 0.2 m
    and 30 degrees (the report's five draws): as it is, with the label-free cut chosen
    from the validation frames perturbed the same way (unlabelled, not the scored frames),
-   and with the best cut of each draw in hindsight.
+   with the cuts tuned on those perturbed validation frames and their labels (three noisy
+   copies), and with the best cut of each draw in hindsight.
 
 Not a test: about ten minutes on the 2-core CPU (three trainings).
 
-    python benchmarks/newroom_bounds.py [--json out.json]
+    python benchmarks/newroom_bounds.py [--sections 1,2,3] [--json out.json]
 """
 
 import argparse
@@ -205,34 +206,45 @@ def tuned_gcff_column(det, frames, test, cache):
 
 
 def main():
-    import ospace_lib
     from ospace_lib import load_dataset
-    from ospace_lib.baselines.gcff import GCFF
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
-    from ospace_lib.beyond.scenes import perturb_frame
     from ospace_lib.experiments.beyond import ALL_DATASETS, LODO, _pair_training
-    from ospace_lib.experiments.newroom import DATASETS, FIRST, KS
-    from ospace_lib.experiments.robustness import HEADLINE, perturbed_sets
-    from ospace_lib.experiments.splits import split_parts
-    from ospace_lib.reference import FIXED_GCFF
 
     ap = argparse.ArgumentParser()
+    ap.add_argument("--sections", default="1,2,3")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
+    sections = {int(x) for x in args.sections.split(",")}
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     cache = FeatureCache()
     lodo = {}
-    for left, names in LODO.items():
+    for left, names in LODO.items() if sections & {1, 2} else ():
         det = AffinityDetector(seed=0).fit(*_pair_training(data, [n for n in ALL_DATASETS if n not in names]),
                                            cache=cache)
         lodo.update({n: det for n in names})
     out = {"hindsight": {}, "variants": {}, "noise": {}}
 
+    fmt = lambda v: f"{v[0]:.3f} / {v[1]:.3f}"  # noqa: E731
+    if sections & {1, 2}:
+        hindsight_rows(data, lodo, cache, out, fmt)
+    if 2 in sections:
+        variant_rows(data, lodo, cache, out, fmt)
+    if 3 in sections:
+        noise_rows(data, out, fmt)
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=1))
+    return 0
+
+
+def hindsight_rows(data, lodo, cache, out, fmt):
+    from ospace_lib.baselines.gcff import GCFF
+    from ospace_lib.experiments.newroom import DATASETS, FIRST
+    from ospace_lib.reference import FIXED_GCFF
+
     print("## 1. The cut in hindsight, on the frames after the first 20 (F1 T=2/3 / T=1)\n")
     print("| dataset | zero-shot | its best cut | k=10 | its best cut | GCFF tuned on the 10 |")
     print("|---|---|---|---|---|---|")
-    fmt = lambda v: f"{v[0]:.3f} / {v[1]:.3f}"  # noqa: E731
     for name in DATASETS:
         frames = data[name].frames
         test, det = frames[FIRST:], lodo[name]
@@ -246,6 +258,10 @@ def main():
         out["hindsight"][name] = row
         print(f"| {name} | {fmt(row['zero-shot'])} | {fmt(row['zero-shot best cut'])} | {fmt(row['k=10'])} | "
               f"{fmt(row['k=10 best cut'])} | {fmt(row['GCFF k=10'])} |", flush=True)
+
+
+def variant_rows(data, lodo, cache, out, fmt):
+    from ospace_lib.experiments.newroom import DATASETS, FIRST, KS
 
     print("\n## 2. Adaptations tried, mean over the four datasets (and the k=10 cells below GCFF k=10)\n")
     methods = {"adapt (as committed)": lambda d, fr, te: scored(d.adapt(fr, cache=cache), te, cache),
@@ -264,6 +280,15 @@ def main():
                                   "means": dict(zip(map(str, KS), means)), "below_gcff_k10": below}
         print(f"| {label} | " + " | ".join(fmt(m) for m in means) + f" | {', '.join(below) or 'none'} |", flush=True)
 
+
+def noise_rows(data, out, fmt):
+    import copy
+
+    import ospace_lib
+    from ospace_lib.beyond.scenes import perturb_frame
+    from ospace_lib.experiments.robustness import HEADLINE, perturbed_sets
+    from ospace_lib.experiments.splits import split_parts
+
     print("\n## 3. Noise: Cocktail Party's test frames at 0.2 m / 30 degrees (five draws)\n")
     det = ospace_lib.pretrained("affinity")
     cp = data["CocktailParty"]
@@ -272,11 +297,18 @@ def main():
     draws = perturbed_sets(test, draws=5, seed=0)[HEADLINE]
     rng = np.random.default_rng(7)
     val = [perturb_frame(f, rng, HEADLINE[0], np.radians(HEADLINE[1])) for f in cp.frames[parts["val"]]]
+    tuned = copy.copy(det)
+    tuned.thresholds_ = dict(det.thresholds_)
+    tuned.history = {}
+    tuned.tune(val + [perturb_frame(f, rng, HEADLINE[0], np.radians(HEADLINE[1]))
+                      for _ in range(2) for f in cp.frames[parts["val"]]])
     clean = scored(det, test, None)
     rows = {"clean": clean,
             "as it is": np.mean([scored(det, fr, None) for fr in draws], axis=0).tolist(),
             "label-free cut from noisy validation frames": np.mean([scored(det.calibrate(val), fr, None)
                                                                     for fr in draws], axis=0).tolist(),
+            "cuts tuned on noisy labelled validation frames": np.mean([scored(tuned, fr, None) for fr in draws],
+                                                                      axis=0).tolist(),
             "best cut of each draw, in hindsight": np.mean([hindsight(fr, det.frame_probabilities(fr))
                                                             for fr in draws], axis=0).tolist()}
     out["noise"] = rows
@@ -284,9 +316,6 @@ def main():
     print("|---|---|---|")
     for k, v in rows.items():
         print(f"| {k} | {fmt(v)} | {clean[0] - v[0]:.3f} |")
-    if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=1))
-    return 0
 
 
 if __name__ == "__main__":
