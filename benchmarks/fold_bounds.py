@@ -14,8 +14,17 @@ frame left as it is, three cuts are scored (F1 at T=2/3 and T=1, means over the 
   same trees.
 
 The gap between the first two says how much a better global calibration could give; the
-gap to the third, how much lies in per-frame decisions. Not a test: about two minutes
-(five trainings).
+gap to the third, how much lies in per-frame decisions.
+
+Then, under both protocols (``cv5`` and ``cv5-dante``), four rules for choosing the cut,
+compared on validation frames alone (no test frame): each Cocktail Party validation block
+split into two halves (alternate runs of 8 frames), the cut chosen on one half and scored
+on the other, both ways. The rules: the cut of each T chosen on the pooled validation
+frames (every dataset's validation part and the fold's block: what the model does), on
+the fold's Cocktail Party block alone, and each of these with one cut for both T (the best
+summed F1). The test blocks' means of each rule are printed beside, not used to choose.
+
+Not a test: about four minutes (ten trainings).
 
     python benchmarks/fold_bounds.py [--json out.json]
 """
@@ -76,9 +85,74 @@ def main():
     mean = {T: {m: float(np.mean([r[T][m] for r in rows])) for m in ("model", "block_best", "frame_best")}
             for T in ("2/3", "1")}
     print(f"{'mean':>5}" + "".join(f"{mean['2/3'][m]:>10.3f} / {mean['1'][m]:.3f}" for m in ("model", "block_best", "frame_best")))
+    rules = cut_rules(data, cache)
     if args.json:
-        Path(args.json).write_text(json.dumps({"folds": rows, "mean": mean}, indent=1))
+        Path(args.json).write_text(json.dumps({"folds": rows, "mean": mean, "cut_rules": rules}, indent=1))
     return 0
+
+
+RULES = ("pooled", "Cocktail Party block", "pooled, one cut", "Cocktail Party block, one cut")
+
+
+def cut_rules(data, cache) -> dict:
+    """The cut rules of the module docstring: nested-validation and test means, both protocols."""
+    import numpy as np
+
+    from ospace_lib.beyond.adapt import sweep_cuts
+    from ospace_lib.beyond.affinity import AffinityDetector
+    from ospace_lib.experiments.beyond import _pair_training
+    from ospace_lib.experiments.splits import part_frames, split_parts
+    from ospace_lib.metrics import score_both
+
+    cp = data["CocktailParty"]
+    cuts = AffinityDetector.CUTS
+
+    def table(frames, probs):
+        return {t: [score_both([f.groups for f in frames], g)[f"T={T}"].f1 for T in ("2/3", "1")]
+                for t, g in sweep_cuts(frames, probs, cuts).items()}
+
+    def choose(tab):
+        """Each rule's cut for (T=2/3, T=1) from one table: per T, and one for both (ties nearest 0.5)."""
+        per = tuple(max(tab, key=lambda t: (round(tab[t][i], 9), -abs(t - 0.5))) for i in (0, 1))
+        one = max(tab, key=lambda t: (round(sum(tab[t]), 9), -abs(t - 0.5)))
+        return per, (one, one)
+
+    def scored(tab, pair):
+        return [tab[pair[0]][0], tab[pair[1]][1]]
+
+    out = {}
+    print("\ncut rules, nested validation (halves of each Cocktail Party validation block) | test blocks")
+    for proto in ("", "-dante"):
+        got = {r: {"nested": [], "test": []} for r in RULES}
+        for k in range(1, 6):
+            split = f"cv5{proto}-fold{k}"
+            train, val = _pair_training(data, cp_split=split)
+            det = AffinityDetector(seed=0).fit(train, val, cache=cache)
+            sp = split_parts(len(cp), split)
+            block, test = part_frames(cp, sp["val"]), part_frames(cp, sp["test"])
+            others = [f for f in val if not any(f is g for g in block)]
+            pb, po = det.frame_probabilities(block, cache), det.frame_probabilities(others, cache)
+            half = (np.arange(len(block)) // 8) % 2
+            for h in (0, 1):
+                a = [i for i in range(len(block)) if half[i] == h]
+                b = [i for i in range(len(block)) if half[i] != h]
+                fa, pa = [block[i] for i in a], [pb[i] for i in a]
+                held = table([block[i] for i in b], [pb[i] for i in b])
+                for name, tab in (("pooled", table(others + fa, po + pa)), ("Cocktail Party block", table(fa, pa))):
+                    per, one = choose(tab)
+                    got[name]["nested"].append(scored(held, per))
+                    got[name + ", one cut"]["nested"].append(scored(held, one))
+            held = table(test, det.frame_probabilities(test, cache))
+            for name, tab in (("pooled", table(others + block, po + pb)), ("Cocktail Party block", table(block, pb))):
+                per, one = choose(tab)
+                got[name]["test"].append(scored(held, per))
+                got[name + ", one cut"]["test"].append(scored(held, one))
+        proto_name = "DANTE's" if proto else "ours"
+        out[proto_name] = {r: {part: np.mean(v, axis=0).tolist() for part, v in d.items()} for r, d in got.items()}
+        for r in RULES:
+            n, t = out[proto_name][r]["nested"], out[proto_name][r]["test"]
+            print(f"{proto_name:>7} {r:<32}{n[0]:>8.3f} / {n[1]:.3f}   | {t[0]:.3f} / {t[1]:.3f}", flush=True)
+    return out
 
 
 if __name__ == "__main__":
