@@ -394,25 +394,10 @@ class GCFF(Detector):
 
 
 def _costs(prop, pos, centres, h):
-    """Assignment costs (P, L): squared distance plus visibility penalty, in cm / cm²."""
-    diff = prop[:, None, :] - centres[None, :, :]
-    cost = np.einsum("plk,plk->pl", diff, diff)  # (P, L)
-    d = pos[None, :, :] - centres[:, None, :]  # (L, P, 2) person positions seen from each centre
-    n = np.sqrt(np.einsum("lpk,lpk->lp", d, d))  # (L, P)
-    inside = (cost < h).T  # (L, P): who takes part in the visibility test
-    pair = inside[:, :, None] & inside[:, None, :] & (n[:, :, None] > n[:, None, :])  # k farther than j
-    if not pair.any():
-        return cost
-    safe = np.where(n > 0, n, 1.0)  # n = 0 only where d is the zero vector, so u is 0 there
-    u = d / safe[..., None]
-    cos = np.einsum("lpk,lqk->lpq", u, u)  # (L, k, j)
-    hidden = pair & (cos > _VIS_COS)  # n_j > 0 here, since cos of a zero vector is 0
-    if not hidden.any():
-        return cost
-    expo = np.where(hidden, cos * (n[:, :, None] / safe[:, None, :]), 0.0)
-    expo = np.minimum(expo, _VIS_MAX_EXPONENT)
-    pen = np.where(hidden, _VIS_BASE ** expo, 0.0).sum(axis=2)  # (L, P): sum over occluders j
-    return cost + pen.T
+    """Assignment costs (P, L): squared distance plus visibility penalty, in cm / cm²
+    (:func:`_dense_costs` of the one problem)."""
+    return _dense_costs(prop[None, :, 0], prop[None, :, 1], pos[:, 0], pos[:, 1],
+                        centres[None, :, 0], centres[None, :, 1], np.array([float(h)]))[0].T
 
 
 def _solve_expansion(cost, h, init):
@@ -698,12 +683,15 @@ def _run_problems(problems, PX, PY, QX, QY, max_iter, n_frame):
 
 
 def _dense_costs(PX, PY, QX, QY, CX, CY, h):
-    """:func:`_costs` of several whole-frame problems at once: problem ``a``'s proposals
-    ``PX[a], PY[a]`` (P,), label centres ``CX[a], CY[a]`` (L,) (rows past a problem's own
-    labels may be NaN: they cost NaN and hide no one), people at ``QX, QY`` (P,), label cost
-    ``h[a]``. Returns (A, L, P): the same floating-point operations, in the same order, as
-    :func:`_costs` on each problem alone (the occluders summed along a contiguous row of
-    length P, as there), so the same bits."""
+    """Assignment costs of several whole-frame problems at once (:func:`_costs` is the one
+    problem): squared distance of a person's proposal to a label centre, plus the
+    visibility penalty of the people between that person and the centre, in cm / cm².
+
+    Problem ``a``'s proposals ``PX[a], PY[a]`` (P,), label centres ``CX[a], CY[a]`` (L,)
+    (rows past a problem's own labels may be NaN: they cost NaN and hide no one), people
+    at ``QX, QY`` (P,), label cost ``h[a]``. Returns (A, L, P). Each problem's numbers are
+    the same bits as when it is computed alone (elementwise operations; the occluders
+    summed along a contiguous row of length P)."""
     dx = PX[:, None, :] - CX[:, :, None]
     dy = PY[:, None, :] - CY[:, :, None]
     cost = dx * dx + dy * dy  # (A, L, P)
