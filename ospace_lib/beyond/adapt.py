@@ -44,7 +44,7 @@ from ..metrics import score_both
 from .linkage import cut_path, linkage_path
 
 __all__ = ["ADAPT_RIDGE", "ADAPT_RIDGES", "linkage_path", "cut_path", "sweep_cuts", "gcff_partitions", "label_free_thresholds",
-           "fit_calibration", "apply_calibration", "calibrate", "adapt"]
+           "fit_calibration", "apply_calibration", "fit_rung", "calibrate", "adapt"]
 
 #: Ridge penalty of the per-room calibration (in units of the labelled pairs' summed log
 #: loss): about the weight of thirty pairs, so five frames of six people (75 pairs) move it
@@ -227,6 +227,35 @@ def calibrate(det, frames, T=None, cache=None):
     return new
 
 
+def fit_rung(frames, feats, raw, G, ridge: float, n_gcff: int, cuts):
+    """One rung of :func:`adapt`'s ladder on annotated ``frames``: the calibration with
+    penalty ``ridge`` (``inf``: none) of the raw pair probabilities ``raw`` on the columns
+    ``G`` (one array a frame: the GCFF co-memberships, or any columns put in their place),
+    then each T's cut chosen by F1 on the frames, ties to their label-free cut.
+
+    Returns
+    -------
+    calibration : dict or None
+    probs : list of arrays
+        The frames' calibrated probabilities.
+    thresholds : dict ``{T: cut}``
+    table : dict ``{cut: {T: F1 on the frames}}``
+    """
+    if np.isfinite(ridge):
+        y = np.concatenate([_pair_targets(f) for f in frames])
+        cal = fit_calibration(np.concatenate(raw), np.vstack(G), y, ridge)
+        probs = [apply_calibration(cal, p, g) for p, g in zip(raw, G)]
+    else:
+        cal, probs = None, raw
+    lf, _ = label_free_thresholds(frames, probs, feats, n_gcff, cuts)
+    truth = [f.groups for f in frames]
+    table = {}
+    for t, groups in sweep_cuts(frames, probs, cuts).items():
+        s = score_both(truth, groups)
+        table[t] = {key: s[f"T={key}"].f1 for key in T_KEYS}
+    return cal, probs, {key: float(_pick(table, key, lf[key])) for key in T_KEYS}, table
+
+
 def adapt(det, frames, T=None, cache=None, ridges=ADAPT_RIDGES):
     """A copy of ``det`` adapted to a room from its annotated ``frames`` (see the module
     docstring): the pair probabilities calibrated for the room, then each T's cut
@@ -251,22 +280,10 @@ def adapt(det, frames, T=None, cache=None, ridges=ADAPT_RIDGES):
     base = _new_detector(det)
     base.calibration_ = None
     raw = [base._probabilities(X) for X in feats]
-    y = np.concatenate([_pair_targets(f) for f in frames])
-    X = np.vstack(feats)
-    truth = [f.groups for f in frames]
+    G = [Xf[:, Xf.shape[1] - n_gcff:] for Xf in feats]
     tried = []
     for ridge in ridges:
-        if np.isfinite(ridge):
-            cal = fit_calibration(np.concatenate(raw), X[:, X.shape[1] - n_gcff:], y, ridge)
-            probs = [apply_calibration(cal, p, Xf[:, Xf.shape[1] - n_gcff:]) for p, Xf in zip(raw, feats)]
-        else:
-            cal, probs = None, raw
-        lf, _ = label_free_thresholds(frames, probs, feats, n_gcff, det.CUTS)
-        table = {}
-        for t, groups in sweep_cuts(frames, probs, det.CUTS).items():
-            s = score_both(truth, groups)
-            table[t] = {key: s[f"T={key}"].f1 for key in T_KEYS}
-        thr = {key: float(_pick(table, key, lf[key])) for key in T_KEYS}
+        cal, probs, thr, table = fit_rung(frames, feats, raw, G, ridge, n_gcff, det.CUTS)
         tried.append((round(sum(table[thr[key]][key] for key in T_KEYS), 9), ridge, cal, thr, table))
     # the best summed F1; ties to the stronger penalty (later in the ladder)
     score, ridge, cal, thr, table = max(reversed(tried), key=lambda r: r[0])
@@ -275,7 +292,7 @@ def adapt(det, frames, T=None, cache=None, ridges=ADAPT_RIDGES):
     new.thresholds_ = thr
     if T is not None:
         new.T = t_key(T)
-    new.history["adapted"] = {"frames": len(frames), "pairs": int(len(y)),
+    new.history["adapted"] = {"frames": len(frames), "pairs": int(sum(len(p) for p in raw)),
                               "ridge": float(ridge) if np.isfinite(ridge) else None,
                               "calibration": cal, "thresholds": dict(thr),
                               "f1_on_frames": {k: round(table[thr[k]][k], 4) for k in T_KEYS},
