@@ -43,11 +43,10 @@ def main():
     import numpy as np
 
     from ospace_lib import load_dataset
+    from ospace_lib.beyond.adapt import sweep_cuts
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
-    from ospace_lib.beyond.linkage import cut_path, linkage_path
     from ospace_lib.experiments.beyond import ALL_DATASETS, _pair_training
     from ospace_lib.experiments.splits import split_parts
-    from ospace_lib.groups import labels_to_groups
     from ospace_lib.metrics import score_both
 
     ap = argparse.ArgumentParser()
@@ -65,9 +64,7 @@ def main():
         test = cp.frames[split_parts(len(cp), split)["test"]]
         truth = [f.groups for f in test]
         probs = det.frame_probabilities(test, cache)
-        paths = [linkage_path(f.n_people, p) for f, p in zip(test, probs)]
-        cand = {c: [labels_to_groups(f.ids, cut_path(f.n_people, pa, c)) for f, pa in zip(test, paths)]
-                for c in cuts}
+        cand = sweep_cuts(test, probs, cuts)   # {cut: each frame's groups}, linkage run once a frame
         row = {"fold": k}
         for T in ("2/3", "1"):
             key = f"T={T}"

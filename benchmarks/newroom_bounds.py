@@ -65,33 +65,21 @@ def hindsight(frames, probs):
 
 # --------------------------------------------------------------------------- adaptations tried
 
-def _fit(det, frames, feats, raw, ridge, n_gcff, extra=None):
+def _fit(det, frames, feats, raw, ridge, n_gcff):
     """(calibration, cuts) of ``det.adapt``'s rung ``ridge`` (None: leave the detector as it is)."""
-    from ospace_lib.beyond.adapt import (_pair_targets, _pick, apply_calibration, fit_calibration,
-                                         label_free_thresholds, sweep_cuts)
-    from ospace_lib.detection import T_KEYS
+    from ospace_lib.beyond.adapt import fit_rung
 
     if ridge is None:
-        return None, dict(det.thresholds_), raw
-    G = [X[:, -n_gcff:] if extra is None else np.hstack([X[:, -n_gcff:], e]) for X, e in
-         zip(feats, extra if extra is not None else [None] * len(feats))]
-    if np.isfinite(ridge):
-        cal = fit_calibration(np.concatenate(raw), np.vstack(G), np.concatenate([_pair_targets(f) for f in frames]),
-                              ridge)
-        probs = [apply_calibration(cal, p, g) for p, g in zip(raw, G)]
-    else:
-        cal, probs = None, raw
-    lf, _ = label_free_thresholds(frames, probs, feats, n_gcff, det.CUTS)
-    table = {t: dict(zip(T_KEYS, f1s(frames, g))) for t, g in sweep_cuts(frames, probs, det.CUTS).items()}
-    return cal, {T: float(_pick(table, T, lf[T])) for T in T_KEYS}, probs
+        return None, dict(det.thresholds_)
+    cal, _, cuts, _ = fit_rung(frames, feats, raw, [X[:, -n_gcff:] for X in feats], ridge, n_gcff, det.CUTS)
+    return cal, cuts
 
 
 def _groups(frames, probs, cuts):
-    from ospace_lib.beyond.linkage import average_link
-    from ospace_lib.groups import labels_to_groups
+    """Each T's groups of the frames, average linkage cut at ``cuts[T]``."""
+    from ospace_lib.beyond.affinity import _cut
 
-    return {T: [labels_to_groups(f.ids, average_link(f.n_people, p, cuts[T])) for f, p in zip(frames, probs)]
-            for T in TS}
+    return {T: _cut(frames, probs, cuts[T]) for T in TS}
 
 
 def cross_validated(det, frames, test, cache):
@@ -108,14 +96,14 @@ def cross_validated(det, frames, test, cache):
         pred = {T: [None] * len(frames) for T in TS}
         for h in range(len(frames)):
             keep = [i for i in range(len(frames)) if i != h]
-            cal, cuts, _ = _fit(det, [frames[i] for i in keep], [feats[i] for i in keep], [raw[i] for i in keep],
-                                ridge, n_gcff)
+            cal, cuts = _fit(det, [frames[i] for i in keep], [feats[i] for i in keep], [raw[i] for i in keep],
+                             ridge, n_gcff)
             p = raw[h] if cal is None else apply_calibration(cal, raw[h], feats[h][:, -n_gcff:])
             for T, g in _groups([frames[h]], [p], cuts).items():
                 pred[T][h] = g[0]
         score.append(sum(f1s(frames, pred[T])[k] for k, T in enumerate(TS)))
     ridge = rungs[int(np.argmax(np.round(score, 9)))]
-    cal, cuts, _ = _fit(det, frames, feats, raw, ridge, n_gcff)
+    cal, cuts = _fit(det, frames, feats, raw, ridge, n_gcff)
     tf = [det._features(f, cache) for f in test]
     tp = det.frame_probabilities(test, cache)
     tp = tp if cal is None else [apply_calibration(cal, p, X[:, -n_gcff:]) for p, X in zip(tp, tf)]
@@ -144,7 +132,7 @@ def _boosted(trees, X, s0, rate=0.1):
 
 def refit_trees(det, frames, test, cache, folds=5):
     """20 more trees on the room's labelled pairs; the cut chosen on out-of-fold probabilities."""
-    from ospace_lib.beyond.adapt import _logit, _pair_targets, _pick, label_free_thresholds, sweep_cuts
+    from ospace_lib.beyond.adapt import _logit, _pair_targets, fit_rung
 
     frames = [f for f in frames if f.n_people >= 2]
     feats = [det._features(f, cache) for f in frames]
@@ -158,9 +146,7 @@ def refit_trees(det, frames, test, cache, folds=5):
                        np.concatenate([ys[i] for i in tr]))
         for i in np.flatnonzero(fold == h):
             oof[i] = _boosted(trees, feats[i], raw[i])
-    lf, _ = label_free_thresholds(frames, oof, feats, len(det.gcff_grid), det.CUTS)
-    table = {t: dict(zip(TS, f1s(frames, g))) for t, g in sweep_cuts(frames, oof, det.CUTS).items()}
-    cuts = {T: float(_pick(table, T, lf[T])) for T in TS}
+    _, _, cuts, _ = fit_rung(frames, feats, oof, None, float("inf"), len(det.gcff_grid), det.CUTS)  # cut only
     trees = _boost(np.vstack(feats), np.concatenate(raw), np.concatenate(ys))
     tp = [_boosted(trees, det._features(f, cache), _logit(p))
           for f, p in zip(test, det.frame_probabilities(test, cache))]
@@ -172,7 +158,7 @@ def tuned_gcff_column(det, frames, test, cache):
     """``adapt`` with the co-membership of GCFF tuned on the frames (one column a T) among
     the calibration's GCFF columns."""
     from ospace_lib.baselines.gcff import GCFF
-    from ospace_lib.beyond.adapt import ADAPT_RIDGES, apply_calibration
+    from ospace_lib.beyond.adapt import ADAPT_RIDGES, apply_calibration, fit_rung
     from ospace_lib.reference import FIXED_GCFF
 
     n_gcff = len(det.gcff_grid)
@@ -189,11 +175,11 @@ def tuned_gcff_column(det, frames, test, cache):
 
     feats = [det._features(f, cache) for f in frames]
     raw = det.frame_probabilities(frames, cache)
-    extra = column(frames)
+    G = [np.hstack([X[:, -n_gcff:], e]) for X, e in zip(feats, column(frames))]
     best = None
     for ridge in reversed(ADAPT_RIDGES):                     # ties to the stronger penalty, as adapt
-        cal, cuts, probs = _fit(det, frames, feats, raw, ridge, n_gcff, extra)
-        s = round(sum(f1s(frames, g)[k] for k, (T, g) in enumerate(_groups(frames, probs, cuts).items())), 9)
+        cal, _, cuts, table = fit_rung(frames, feats, raw, G, ridge, n_gcff, det.CUTS)
+        s = round(sum(table[cuts[T]][T] for T in TS), 9)
         if best is None or s > best[0]:
             best = (s, cal, cuts)
     _, cal, cuts = best
