@@ -29,13 +29,15 @@ def test_people_encoder_is_order_and_padding_invariant(rng):
     m = torch.ones(1, 6, dtype=torch.bool)
     out = enc(x, m)
     perm = torch.from_numpy(rng.permutation(6))
-    assert torch.equal(enc(x[:, perm], m), out)
+    # up to rounding: which GEMM tile a slot lands in, and so the order of its sums, depends
+    # on the CPU's kernels (on an AMD EPYC a permuted frame differs by about 1e-6 relative)
+    torch.testing.assert_close(enc(x[:, perm], m), out, rtol=1e-4, atol=1e-6)
     # more padded slots, even padded with garbage, change nothing: the max is masked
     pad = torch.cat([x, torch.full((1, 19, 18), 5.0)], dim=1)
     pm = torch.cat([m, torch.zeros(1, 19, dtype=torch.bool)], dim=1)
-    assert torch.equal(enc(pad, pm), out)
+    torch.testing.assert_close(enc(pad, pm), out, rtol=1e-4, atol=1e-6)
     # and zero padding would NOT be inert without the mask (biases make padded slots non-zero)
-    assert not torch.equal(enc(pad, torch.ones_like(pm)), out)
+    assert not torch.allclose(enc(pad, torch.ones_like(pm)), out, rtol=1e-2, atol=1e-3)
 
 
 def test_network_heatmap_ignores_order_and_padding(trained, cocktail, rng):
@@ -44,13 +46,14 @@ def test_network_heatmap_ignores_order_and_padding(trained, cocktail, rng):
     perm = rng.permutation(f.n_people)
     shuffled = f.replace(ids=f.ids[perm], xy=f.xy[perm], yaw=f.yaw[perm])
     a = det.predict_heatmaps([f])
-    assert np.array_equal(a, det.predict_heatmaps([shuffled]))
+    # up to rounding, as in the encoder's test above
+    np.testing.assert_allclose(det.predict_heatmaps([shuffled]), a, rtol=1e-4, atol=1e-6)
     x, m = encode_scenes([f], det.normalizer, 25)
     r = torch.from_numpy(det.room_vectors[(False, False)])[None]
     with torch.no_grad():
         few = det.net(torch.from_numpy(x[:, :6]), torch.from_numpy(m[:, :6]), r)
         many = det.net(torch.from_numpy(x), torch.from_numpy(m), r)
-    assert torch.equal(few, many)
+    torch.testing.assert_close(few, many, rtol=1e-4, atol=1e-6)
 
 
 def test_room_encoder_uses_packaged_weights_and_pca_limits(cocktail):
