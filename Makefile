@@ -25,7 +25,7 @@ export OMP_NUM_THREADS ?= 2
 
 env: $(STAMP)
 
-$(STAMP): environment.txt $(LOCK) pyproject.toml
+$(STAMP): environment.txt $(LOCK) pyproject.toml ospace_lib/_speedups.c
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade-strategy only-if-needed -r environment.txt -c $(LOCK)
 	$(NODEPS) | xargs -r $(PY) -m pip install --no-deps -c $(LOCK)

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import pytest
 
+from ospace_lib import _compiled
+
 ROOT = Path(__file__).resolve().parents[1]
 SUBPACKAGES = ["baselines", "beyond", "experiments", "room"]
 
@@ -37,6 +39,7 @@ NOT_COPIED = shutil.ignore_patterns("__pycache__", "*.pyc", ".ipynb_checkpoints"
 IN_VENV = r"""
 import importlib.resources, json, math, sys
 import ospace_lib
+import ospace_lib._compiled
 
 xy = [[0.0, 0.0], [1.2, 0.0], [10.0, 0.0], [11.2, 0.0]]
 yaw = [0.0, math.pi, 0.0, math.pi]
@@ -48,6 +51,7 @@ print(json.dumps({
     "api": api,
     "groups": [[int(i) for i in g] for g in groups],
     "data_files": sorted(p.name for p in data.iterdir() if p.is_file()),
+    "compiled": ospace_lib._compiled.available(),
     # where each ospace_lib module came from (a namespace package has a path, no file)
     "modules": {name: [m.__file__] if getattr(m, "__file__", None) else list(getattr(m, "__path__", []))
                 for name, m in sys.modules.items() if name == "ospace_lib" or name.startswith("ospace_lib.")},
@@ -137,3 +141,5 @@ def test_wheel_installs_and_predicts_outside_the_checkout(tmp_path):
     assert report["data_files"] == expected
 
     assert sorted(sorted(g) for g in report["groups"]) == [[0, 1], [2, 3]], report
+    # the C inner loops went into the wheel wherever a compiler built them for the checkout
+    assert report["compiled"] == _compiled.available(), report

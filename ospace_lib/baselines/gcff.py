@@ -68,6 +68,9 @@ The only assumption is the cap of :data:`_MAX_CYCLES` expansion cycles per solve
 counted per group instead of for the frame (convergence takes a handful). ``split=False``
 runs the whole-frame code, the reference the tests hold the split to.
 
+The expansion runs in C where ``ospace_lib._speedups`` is built (:mod:`ospace_lib._compiled`;
+the same labels and held costs, bit for bit), else in the Python of :func:`_expand`.
+
 Measured with :func:`ospace_lib.metrics.score_both` over all annotated frames
 (published values in brackets): Cocktail Party F1 0.848 [0.848] / 0.640 [0.640], Coffee
 Break Seq1 0.772 [0.770] / 0.452 [0.451], Seq2 0.944 [0.944] / 0.731 [0.731].
@@ -80,6 +83,7 @@ import warnings
 
 import numpy as np
 
+from .._compiled import speedups
 from ..validation import check_positions
 from ..detection import Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
@@ -406,7 +410,21 @@ def _solve_expansion(cost, h, init):
     Labels are visited in index order, cycle after cycle, until a cycle accepts no move.
     Each move is solved exactly, label by label (see the module docstring).
     """
-    return np.asarray(_expand(cost.T.tolist(), h, init)[0], dtype=np.int64)
+    return np.asarray(_expand_costs(np.ascontiguousarray(cost.T), h, init)[0], dtype=np.int64)
+
+
+def _expand_costs(cost, h, init, block=None):
+    """:func:`_expand` of the costs ``cost`` (L, n), an array: in C where
+    ``ospace_lib._speedups`` is built (the same labels and held costs, bit for bit), else
+    in Python (``block``: see :func:`_expand`). Returns the labels (a list) and the held costs."""
+    if speedups is not None:
+        n = cost.shape[1]
+        lab = np.empty(n, dtype=np.int64)
+        held = np.empty(n)
+        speedups.expand(np.ascontiguousarray(cost, dtype=float), float(h), np.asarray(init, dtype=np.int64),
+                        lab, held, _MAX_CYCLES)
+        return lab.tolist(), held
+    return _expand(cost.tolist(), h, init, block)
 
 
 def _candidates(block, limit) -> list:
@@ -648,15 +666,18 @@ def _run_problems(problems, PX, PY, QX, QY, max_iter, n_frame):
         act = np.asarray(active)
         cost = _flat_costs(PX, PY, QX, QY, C[:, 0], C[:, 1], e_row, e_person, sets[act][e_q], hs[act][e_q],
                            n_frame)
-        flat = cost.tolist()
+        flat = cost.tolist() if speedups is None else None
         still = []
         new_lab = []
         for k, q in enumerate(active):
             L, n, o = int(Ls[k]), int(ns[k]), int(e_off[k])
-            CT = [flat[o + l * n: o + (l + 1) * n] for l in range(L)]
             history[q].append(centres[q])
-            block = cost[o: o + L * n].reshape(L, n) if n > _SCAN_ALL else None
-            lab, held = _expand(CT, float(hs[q]), seg[q], block)
+            block = cost[o: o + L * n].reshape(L, n)
+            if flat is None:  # the C expansion reads the block itself
+                lab, held = _expand_costs(block, float(hs[q]), seg[q])
+            else:
+                CT = [flat[o + l * n: o + (l + 1) * n] for l in range(L)]
+                lab, held = _expand(CT, float(hs[q]), seg[q], block if n > _SCAN_ALL else None)
             np.maximum(held_max[q], held, out=held_max[q])
             remap = {u: r for r, u in enumerate(sorted(set(lab)))}
             new = [remap[u] for u in lab]
@@ -680,6 +701,65 @@ def _run_problems(problems, PX, PY, QX, QY, max_iter, n_frame):
             centres[q] = cen[lab_off[r]: lab_off[r] + k]
         active = still
     return seg, [np.vstack(h) for h in history], held_max
+
+
+def _run_problems_c(problems, PX, PY, QX, QY, max_iter, n_frame):
+    """:func:`_run_problems` with every solve of a round in one call of the C expansion
+    (``ospace_lib._speedups.expand_batch``), the labels, centres and held costs kept in
+    flat arrays: the same numbers (each label's centre summed in its members' order)."""
+    nq = len(problems)
+    members = [np.asarray(m, dtype=np.int64) for _, m, _ in problems]
+    sets = np.array([s for s, _, _ in problems], dtype=np.int64)
+    hs = np.array([h for _, _, h in problems], dtype=float)
+    n_of = np.array([len(m) for m in members], dtype=np.int64)
+    m_off = np.cumsum(n_of) - n_of
+    mem_all = np.concatenate(members)
+    set_of = np.repeat(sets, n_of)  # each entry's setting
+    seg = np.arange(len(mem_all), dtype=np.int64) - np.repeat(m_off, n_of)  # first solve: a label each
+    held = np.zeros(len(mem_all))
+    C = np.column_stack([PX[set_of, mem_all], PY[set_of, mem_all]])  # the active problems' centres, stacked
+    L_of = n_of.copy()
+    active = np.arange(nq)
+    rounds = []
+    for _ in range(max_iter):
+        if not len(active):
+            break
+        Ls, ns, mo = L_of[active], n_of[active], m_off[active]
+        row_off = np.cumsum(Ls) - Ls
+        sizes = Ls * ns
+        e_off = np.cumsum(sizes) - sizes
+        e_q = np.repeat(np.arange(len(active)), sizes)
+        t = np.arange(len(e_q)) - e_off[e_q]
+        nq_e = ns[e_q]
+        e_row = row_off[e_q] + t // nq_e
+        e_person = mem_all[mo[e_q] + t % nq_e]
+        cost = _flat_costs(PX, PY, QX, QY, C[:, 0], C[:, 1], e_row, e_person, sets[active][e_q],
+                           hs[active][e_q], n_frame)
+        rounds.append((active, row_off, Ls, C))
+        ks = np.empty(len(active), dtype=np.int64)
+        changed = np.empty(len(active), dtype=np.int64)
+        speedups.expand_batch(np.ascontiguousarray(cost, dtype=float), e_off, Ls, ns, hs[active], mo, seg, held,
+                              ks, changed, _MAX_CYCLES)
+        keep = changed.astype(bool)
+        active = active[keep]
+        if not len(active):
+            break
+        # the new centres of the problems still moving: the mean of their labels' proposals
+        kk, nk = ks[keep], n_of[active]
+        lab_off = np.cumsum(kk) - kk
+        pos = np.repeat(m_off[active] - (np.cumsum(nk) - nk), nk) + np.arange(int(nk.sum()))
+        idx = seg[pos] + np.repeat(lab_off, nk)
+        tot = int(kk.sum())
+        cnt = np.bincount(idx, minlength=tot).astype(float)
+        C = np.stack([np.bincount(idx, weights=PX[set_of[pos], mem_all[pos]], minlength=tot),
+                      np.bincount(idx, weights=PY[set_of[pos], mem_all[pos]], minlength=tot)], axis=1) / cnt[:, None]
+        L_of[active] = kk
+    history = [[] for _ in range(nq)]
+    for act, row_off, Ls, cen in rounds:
+        for q, o, L in zip(act.tolist(), row_off.tolist(), Ls.tolist()):
+            history[q].append(cen[o: o + L])
+    return ([seg[o: o + n] for o, n in zip(m_off.tolist(), n_of.tolist())], [np.vstack(h) for h in history],
+            [held[o: o + n] for o, n in zip(m_off.tolist(), n_of.tolist())])
 
 
 def _dense_costs(PX, PY, QX, QY, CX, CY, h):
@@ -732,7 +812,7 @@ def _run_small(PX, PY, QX, QY, hs, max_iter):
         still, labs, ks = [], [], []
         for r, a in enumerate(active):
             n_lab = len(set(seg[a]))
-            lab = _expand(cost[r, :n_lab].tolist(), float(hs[a]), seg[a])[0]
+            lab = _expand_costs(cost[r, :n_lab], float(hs[a]), seg[a])[0]
             remap = {u: k for k, u in enumerate(sorted(set(lab)))}
             new = [remap[u] for u in lab]
             if new != seg[a]:
@@ -791,23 +871,20 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
         # a small frame: every setting solved on the whole frame (nothing split, nothing to
         # certify), all of them together: one dense cost pass (:func:`_run_small`)
         return _run_small(PX, PY, QX, QY, np.asarray(hs, dtype=float), max_iter)
-    solved = [{} for _ in range(S)]  # tuple(members) -> (labels, history, held)
+    solved = [{} for _ in range(S)]  # members.tobytes() -> (labels, history, held)
     while True:
-        todo = []
-        for s in range(S):
-            for c in range(int(comps[s].max()) + 1):
-                m = np.flatnonzero(comps[s] == c)
-                if len(m) >= 2 and tuple(m) not in solved[s]:
-                    todo.append((s, m, hs[s]))
+        groups = [_members(c) for c in comps]
+        todo = [(s, m, hs[s]) for s in range(S) for m in groups[s] if len(m) >= 2 and m.tobytes() not in solved[s]]
         if todo:
-            seg, hist, held = _run_problems(todo, PX, PY, QX, QY, max_iter, P)
+            run = _run_problems if speedups is None else _run_problems_c
+            seg, hist, held = run(todo, PX, PY, QX, QY, max_iter, P)
             for (s, m, _), a, b, c in zip(todo, seg, hist, held):
-                solved[s][tuple(m)] = (a, b, c)
+                solved[s][m.tobytes()] = (a, b, c)
         merged = False
         for s in range(S):
-            if comps[s].max() == 0:
+            if len(groups[s]) == 1:
                 continue  # nothing split, nothing to certify
-            new = _certify(s, comps[s], solved[s], PX, PY, hs[s])
+            new = _certify(s, comps[s], groups[s], solved[s], PX, PY, hs[s])
             if new is not None:
                 comps[s] = new
                 merged = True
@@ -815,37 +892,39 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
             break
     out = []
     for s in range(S):
+        # each component's labels after those of the components before it (in order)
+        local = [solved[s][m.tobytes()][0] if len(m) > 1 else [0] for m in groups[s]]
+        ks = np.array([np.max(a) + 1 for a in local], dtype=np.int64)
         lab = np.empty(P, dtype=np.int64)
-        nxt = 0
-        for c in range(int(comps[s].max()) + 1):
-            m = np.flatnonzero(comps[s] == c)
-            if len(m) == 1:
-                lab[m] = nxt
-                nxt += 1
-            else:
-                a = solved[s][tuple(m)][0]
-                lab[m] = np.asarray(a) + nxt
-                nxt += max(a) + 1
+        lab[np.concatenate(groups[s])] = (np.concatenate([np.asarray(a, dtype=np.int64) for a in local])
+                                          + np.repeat(np.cumsum(ks) - ks, [len(m) for m in groups[s]]))
         out.append(lab)
     return out
 
 
-def _certify(s, comp, solved, PX, PY, h):
+def _members(comp) -> list:
+    """The people of each component of labels ``comp`` (0..C-1), ascending, as arrays."""
+    order = np.argsort(comp, kind="stable")
+    return np.split(order, np.cumsum(np.bincount(comp))[:-1])
+
+
+def _certify(s, comp, groups, solved, PX, PY, h):
     """None when the split of setting ``s`` is certified exact (see :func:`_split_segments`),
-    else the components with every offending pair merged."""
+    else the components with every offending pair merged. ``groups``: each component's
+    people (:func:`_members`), every one of two or more solved in ``solved``."""
     from scipy.spatial import cKDTree
 
     P = len(comp)
     held = np.zeros(P)
     cx, cy, cc = [PX[s]], [PY[s]], [comp]  # everyone's own label centre (the first solve; singletons always)
-    for m, (_, hist, hmax) in solved.items():
-        m = np.asarray(m)
-        if np.any(comp[m] != comp[m[0]]) or np.count_nonzero(comp == comp[m[0]]) != len(m):
-            continue  # a component since merged into a larger one
+    for c, m in enumerate(groups):
+        if len(m) < 2:
+            continue
+        _, hist, hmax = solved[m.tobytes()]
         held[m] = hmax
         cx.append(hist[:, 0])
         cy.append(hist[:, 1])
-        cc.append(np.full(len(hist), comp[m[0]]))
+        cc.append(np.full(len(hist), c))
     cx, cy, cc = np.concatenate(cx), np.concatenate(cy), np.concatenate(cc)
     r2 = (h + held.max()) * (1 + 1e-6)
     if P * len(cx) <= 40000:  # every (centre, person): cheaper than a tree for small frames

@@ -27,6 +27,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .._compiled import speedups
 from ..baselines.gcff import GCFF, _split_segments
 from ..checkpoint import CheckpointError, build_detector, check_thresholds, register_kind, require, write_checkpoint
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
@@ -365,6 +366,11 @@ class _Forest:
         not what it holds). Both take ``x <= threshold`` to the left, so the leaves, and
         the probabilities summed from them, are the same bits either way."""
         n, F = X.shape
+        if speedups is not None:  # the C walk: every tree in one call, the same leaves
+            out = np.empty((n, len(self.roots)), dtype=np.int64)
+            feature, left, right, roots = self._int_arrays()
+            speedups.forest_leaves(X, feature, self.threshold, left, right, roots, self.depth, out)
+            return out
         walkers = self._walkers() if n * len(self.roots) > self.SMALL_WALK else None
         if walkers is not None and n:
             walk, trees, empty, fmap = walkers
@@ -382,6 +388,14 @@ class _Forest:
         out = np.empty_like(node)
         out[:, order] = node
         return out
+
+    def _int_arrays(self):
+        """The node arrays as contiguous int64, for the C walk."""
+        cached = getattr(self, "_int_cache", None)
+        if cached is None:
+            cached = self._int_cache = tuple(np.ascontiguousarray(a, dtype=np.int64)
+                                             for a in (self.feature, self.left, self.right, self.roots))
+        return cached
 
     def _levels(self):
         """The trees deepest first, their roots, how many are deeper than each level, and
