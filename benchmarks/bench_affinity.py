@@ -10,7 +10,7 @@ a crowd, SALSA (18 people, reported). Exits non-zero when the target is missed.
 import argparse
 import sys
 
-from _timing import time_frames
+from _timing import loops_line, time_frames
 
 
 def main():
@@ -21,7 +21,7 @@ def main():
     ap.add_argument("--model", default=str(ospace_lib.WEIGHTS["affinity"].path))
     args = ap.parse_args()
     det = ospace_lib.load(args.model)
-    print(f"model: {args.model} ({type(det).__name__})")
+    print(f"model: {args.model} ({type(det).__name__}); {loops_line()}")
     cp = load_dataset("CocktailParty")
     med, p90 = time_frames(det, cp.frames)
     print(f"Cocktail Party, one frame at a time ({len(cp.frames)} frames, 6 people): "

@@ -40,6 +40,8 @@ if str(ROOT) not in sys.path:
 
 import numpy as np  # noqa: E402
 
+from _timing import loops_line  # noqa: E402
+
 #: ms per frame, one core, for the pair detector: {people: target}
 TARGETS = {6: 3.0, 50: 20.0, 100: 66.0}
 
@@ -110,7 +112,7 @@ def main(argv=None):
     results = {}
     ok = True
     for spacing in spacings:
-        print(f"\n## spacing {spacing} m between group centres, {args.frames} scenes a size, one core\n")
+        print(f"\n## spacing {spacing} m between group centres, {args.frames} scenes a size, one core; {loops_line()}\n")
         print("| detector | " + " | ".join(f"{p} people" for p in sizes) + " | exponent |")
         print("|---|" + "---|" * (len(sizes) + 1))
         table = {}

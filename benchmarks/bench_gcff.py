@@ -31,6 +31,7 @@ import numpy as np  # noqa: E402
 from ospace_lib.baselines.gcff import GCFF  # noqa: E402
 from ospace_lib.datasets import DatasetError, load_dataset  # noqa: E402
 from ospace_lib.metrics import score_both  # noqa: E402
+from _timing import loops_line  # noqa: E402
 
 if "torch" in sys.modules:  # not needed by GCFF; if something imported it, one thread too
     sys.modules["torch"].set_num_threads(1)
@@ -62,6 +63,7 @@ def main() -> int:
         return 2
     fallback = GCFF.for_dataset(cocktail)
     cp_median = None
+    print(loops_line())
     print(f"{'dataset':18s} {'frames':>6s} {'people':>6s} {'median ms':>9s} {'p90 ms':>7s}  F1 T=2/3 / T=1   parameters")
     for name in DATASETS:
         try:
