@@ -20,7 +20,9 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    and 30 degrees (the report's five draws): as it is, with the label-free cut chosen
    from the validation frames perturbed the same way (unlabelled, not the scored frames),
    with the cuts tuned on those perturbed validation frames and their labels (three noisy
-   copies), and with the best cut of each draw in hindsight.
+   copies), with the label-free cut of each draw's own perturbed frames (what
+   ``calibrate_on`` would do on the robot's unlabelled frames), and with the best cut of
+   each draw in hindsight.
 
 Not a test: about ten minutes on the 2-core CPU (three trainings).
 
@@ -295,6 +297,8 @@ def noise_rows(data, out, fmt):
                                                                     for fr in draws], axis=0).tolist(),
             "cuts tuned on noisy labelled validation frames": np.mean([scored(tuned, fr, None) for fr in draws],
                                                                       axis=0).tolist(),
+            "label-free cut from the scored noisy frames themselves": np.mean(
+                [scored(det.calibrate(fr), fr, None) for fr in draws], axis=0).tolist(),
             "best cut of each draw, in hindsight": np.mean([hindsight(fr, det.frame_probabilities(fr))
                                                             for fr in draws], axis=0).tolist()}
     out["noise"] = rows
