@@ -21,8 +21,9 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    from the validation frames perturbed the same way (unlabelled, not the scored frames),
    with the cuts tuned on those perturbed validation frames and their labels (three noisy
    copies), with the label-free cut of each draw's own perturbed frames (what
-   ``calibrate_on`` would do on the robot's unlabelled frames), and with the best cut of
-   each draw in hindsight.
+   ``calibrate_on`` would do on the robot's unlabelled frames), and with the best cuts in
+   hindsight: one for all five draws (what the best rule that sets a cut for this noise
+   could reach) and one for each draw.
 
 Not a test: about ten minutes on the 2-core CPU (three trainings).
 
@@ -299,6 +300,8 @@ def noise_rows(data, out, fmt):
                                                                       axis=0).tolist(),
             "label-free cut from the scored noisy frames themselves": np.mean(
                 [scored(det.calibrate(fr), fr, None) for fr in draws], axis=0).tolist(),
+            "one cut for every draw, in hindsight (the five draws pooled)": hindsight(
+                [f for fr in draws for f in fr], [p for fr in draws for p in det.frame_probabilities(fr)]),
             "best cut of each draw, in hindsight": np.mean([hindsight(fr, det.frame_probabilities(fr))
                                                             for fr in draws], axis=0).tolist()}
     out["noise"] = rows
