@@ -3,10 +3,14 @@ GCFF's alpha-expansion (labels and held costs) and the walk down the boosted tre
 (leaves), on random problems built to hit ties and thresholds, and the pair detector's
 groups and affinities on real frames.
 
-Where a C compiler is on the machine the module must have been built (a failure, not a
-skip: CI must not silently run the slow path); elsewhere these tests are skipped."""
+Where a C compiler and Python's headers are on the machine the module must have been built
+(a failure, not a skip: CI must not silently run the slow path); elsewhere these tests are
+skipped."""
 
+import os
 import shutil
+import sysconfig
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,11 +20,13 @@ import ospace_lib.baselines.gcff as G
 import ospace_lib.beyond.affinity as A
 from ospace_lib import _compiled
 
+if os.environ.get("OSPACE_PURE_PYTHON", "") not in ("", "0"):
+    pytest.skip("the C loops are turned off (OSPACE_PURE_PYTHON)", allow_module_level=True)
 if not _compiled.available():
-    if shutil.which("cc") or shutil.which("gcc"):
-        pytest.fail("ospace_lib._speedups is not built although a C compiler is here: "
+    if (shutil.which("cc") or shutil.which("gcc")) and Path(sysconfig.get_paths()["include"], "Python.h").is_file():
+        pytest.fail("ospace_lib._speedups is not built although a C compiler and Python's headers are here: "
                     "reinstall with `pip install --no-build-isolation -e .`", pytrace=False)
-    pytest.skip("ospace_lib._speedups is not built (no C compiler)", allow_module_level=True)
+    pytest.skip("ospace_lib._speedups is not built (no C compiler or no Python headers)", allow_module_level=True)
 
 C = _compiled.speedups
 
