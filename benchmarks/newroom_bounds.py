@@ -15,7 +15,9 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    of F1 on the frames they were fitted on, with "leave the detector as it is" among them;
    boosting 20 more trees (depth 2, shrinkage 0.1) on the room's labelled pairs, on top of
    the frozen model, the cut chosen on out-of-fold probabilities; and the co-membership of
-   GCFF tuned on the same frames (one column a T) added to the calibration's GCFF columns.
+   GCFF tuned on the same frames (one column a T) added to the calibration's GCFF columns;
+   and, for each T, GCFF tuned on the frames instead of the detector wherever it has the
+   higher leave-one-frame-out F1 on them.
 3. **Noise.** The put-forward detector on Cocktail Party's test frames perturbed by 0.2 m
    and 30 degrees (the report's five draws): as it is, with the label-free cut chosen
    from the validation frames perturbed the same way (unlabelled, not the scored frames),
@@ -194,6 +196,31 @@ def tuned_gcff_column(det, frames, test, cache):
     return [f1s(test, g[T])[k] for k, T in enumerate(TS)]
 
 
+def gcff_fallback(det, frames, test, cache):
+    """For each T, ``adapt`` or GCFF tuned on the frames, whichever has the higher
+    leave-one-frame-out F1 on the frames (ties to ``adapt``)."""
+    from ospace_lib.baselines.gcff import GCFF
+    from ospace_lib.reference import FIXED_GCFF
+
+    fixed = GCFF(**FIXED_GCFF)
+    n = len(frames)
+    pa = {T: [None] * n for T in TS}
+    pg = {T: [None] * n for T in TS}
+    for h in range(n):
+        keep = [f for i, f in enumerate(frames) if i != h]
+        a = det.adapt(keep, cache=cache)
+        for T in TS:
+            pa[T][h] = a.predict_frames([frames[h]], T=T)[0]
+            pg[T][h] = fixed.tune(keep, T=T).predict_frames([frames[h]])[0]
+    a = det.adapt(frames, cache=cache)
+    out = []
+    for k, T in enumerate(TS):
+        use_gcff = f1s(frames, pg[T])[k] > f1s(frames, pa[T])[k]
+        g = fixed.tune(frames, T=T).predict_frames(test) if use_gcff else a.predict_frames(test, T=T)
+        out.append(f1s(test, g)[k])
+    return out
+
+
 def main():
     from ospace_lib import load_dataset
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
@@ -256,7 +283,9 @@ def variant_rows(data, lodo, cache, out, fmt):
     methods = {"adapt (as committed)": lambda d, fr, te: scored(d.adapt(fr, cache=cache), te, cache),
                "leave-one-frame-out choice": lambda d, fr, te: cross_validated(d, fr, te, cache),
                "20 more trees": lambda d, fr, te: refit_trees(d, fr, te, cache),
-               "tuned GCFF column": lambda d, fr, te: tuned_gcff_column(d, fr, te, cache)}
+               "tuned GCFF column": lambda d, fr, te: tuned_gcff_column(d, fr, te, cache),
+               "GCFF tuned on the frames where it wins leave-one-frame-out": lambda d, fr, te: gcff_fallback(
+                   d, fr, te, cache)}
     print("| adaptation | " + " | ".join(f"k={k}" for k in KS) + " | k=10 cells below GCFF k=10 |")
     print("|---|" + "---|" * len(KS) + "---|")
     for label, fn in methods.items():
