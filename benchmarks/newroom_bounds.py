@@ -321,8 +321,9 @@ def noise_rows(data, out, fmt):
     tuned.tune(val + [perturb_frame(f, rng, HEADLINE[0], np.radians(HEADLINE[1]))
                       for _ in range(2) for f in cp.frames[parts["val"]]])
     clean = scored(det, test, None)
+    draw_probs = [det.frame_probabilities(fr) for fr in draws]
     rows = {"clean": clean,
-            "as it is": np.mean([scored(det, fr, None) for fr in draws], axis=0).tolist(),
+            "as it is": np.mean([scored(det, fr, None, ps) for fr, ps in zip(draws, draw_probs)], axis=0).tolist(),
             "label-free cut from noisy validation frames": np.mean([scored(det.calibrate(val), fr, None)
                                                                     for fr in draws], axis=0).tolist(),
             "cuts tuned on noisy labelled validation frames": np.mean([scored(tuned, fr, None) for fr in draws],
@@ -330,9 +331,9 @@ def noise_rows(data, out, fmt):
             "label-free cut from the scored noisy frames themselves": np.mean(
                 [scored(det.calibrate(fr), fr, None) for fr in draws], axis=0).tolist(),
             "one cut for every draw, in hindsight (the five draws pooled)": hindsight(
-                [f for fr in draws for f in fr], [p for fr in draws for p in det.frame_probabilities(fr)]),
-            "best cut of each draw, in hindsight": np.mean([hindsight(fr, det.frame_probabilities(fr))
-                                                            for fr in draws], axis=0).tolist()}
+                [f for fr in draws for f in fr], [p for ps in draw_probs for p in ps]),
+            "best cut of each draw, in hindsight": np.mean([hindsight(fr, ps) for fr, ps in zip(draws, draw_probs)],
+                                                           axis=0).tolist()}
     out["noise"] = rows
     print("| detector | F1 | lost at T=2/3 |")
     print("|---|---|---|")

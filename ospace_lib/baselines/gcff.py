@@ -413,10 +413,10 @@ def _solve_expansion(cost, h, init):
     return np.asarray(_expand_costs(np.ascontiguousarray(cost.T), h, init)[0], dtype=np.int64)
 
 
-def _expand_costs(cost, h, init, block=None):
+def _expand_costs(cost, h, init):
     """:func:`_expand` of the costs ``cost`` (L, n), an array: in C where
     ``ospace_lib._speedups`` is built (the same labels and held costs, bit for bit), else
-    in Python (``block``: see :func:`_expand`). Returns the labels (a list) and the held costs."""
+    in Python. Returns the labels (a list) and the held costs."""
     if speedups is not None:
         n = cost.shape[1]
         lab = np.empty(n, dtype=np.int64)
@@ -424,7 +424,7 @@ def _expand_costs(cost, h, init, block=None):
         speedups.expand(np.ascontiguousarray(cost, dtype=float), float(h), np.asarray(init, dtype=np.int64),
                         lab, held, _MAX_CYCLES)
         return lab.tolist(), held
-    return _expand(cost.tolist(), h, init, block)
+    return _expand(cost.tolist(), h, init)
 
 
 def _candidates(block, limit) -> list:
@@ -666,18 +666,15 @@ def _run_problems(problems, PX, PY, QX, QY, max_iter, n_frame):
         act = np.asarray(active)
         cost = _flat_costs(PX, PY, QX, QY, C[:, 0], C[:, 1], e_row, e_person, sets[act][e_q], hs[act][e_q],
                            n_frame)
-        flat = cost.tolist() if speedups is None else None
+        flat = cost.tolist()
         still = []
         new_lab = []
         for k, q in enumerate(active):
             L, n, o = int(Ls[k]), int(ns[k]), int(e_off[k])
+            CT = [flat[o + l * n: o + (l + 1) * n] for l in range(L)]
             history[q].append(centres[q])
-            block = cost[o: o + L * n].reshape(L, n)
-            if flat is None:  # the C expansion reads the block itself
-                lab, held = _expand_costs(block, float(hs[q]), seg[q])
-            else:
-                CT = [flat[o + l * n: o + (l + 1) * n] for l in range(L)]
-                lab, held = _expand(CT, float(hs[q]), seg[q], block if n > _SCAN_ALL else None)
+            block = cost[o: o + L * n].reshape(L, n) if n > _SCAN_ALL else None
+            lab, held = _expand(CT, float(hs[q]), seg[q], block)
             np.maximum(held_max[q], held, out=held_max[q])
             remap = {u: r for r, u in enumerate(sorted(set(lab)))}
             new = [remap[u] for u in lab]

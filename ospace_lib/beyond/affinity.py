@@ -294,12 +294,13 @@ class _Forest:
     ARRAYS = ("feature", "threshold", "left", "right", "value", "roots")
 
     def __init__(self, feature, threshold, left, right, value, roots, depth: int, baseline: float):
-        self.feature = np.asarray(feature, dtype=np.int64)
-        self.threshold = np.asarray(threshold, dtype=np.float64)
-        self.left = np.asarray(left, dtype=np.int64)
-        self.right = np.asarray(right, dtype=np.int64)
+        # contiguous int64 / float64: what the C walk reads (ospace_lib._speedups.forest_leaves)
+        self.feature = np.ascontiguousarray(feature, dtype=np.int64)
+        self.threshold = np.ascontiguousarray(threshold, dtype=np.float64)
+        self.left = np.ascontiguousarray(left, dtype=np.int64)
+        self.right = np.ascontiguousarray(right, dtype=np.int64)
         self.value = np.asarray(value, dtype=np.float64)
-        self.roots = np.asarray(roots, dtype=np.int64)
+        self.roots = np.ascontiguousarray(roots, dtype=np.int64)
         self.depth = int(depth)
         self.baseline = float(baseline)
 
@@ -368,8 +369,7 @@ class _Forest:
         n, F = X.shape
         if speedups is not None:  # the C walk: every tree in one call, the same leaves
             out = np.empty((n, len(self.roots)), dtype=np.int64)
-            feature, left, right, roots = self._int_arrays()
-            speedups.forest_leaves(X, feature, self.threshold, left, right, roots, self.depth, out)
+            speedups.forest_leaves(X, self.feature, self.threshold, self.left, self.right, self.roots, self.depth, out)
             return out
         walkers = self._walkers() if n * len(self.roots) > self.SMALL_WALK else None
         if walkers is not None and n:
@@ -388,14 +388,6 @@ class _Forest:
         out = np.empty_like(node)
         out[:, order] = node
         return out
-
-    def _int_arrays(self):
-        """The node arrays as contiguous int64, for the C walk."""
-        cached = getattr(self, "_int_cache", None)
-        if cached is None:
-            cached = self._int_cache = tuple(np.ascontiguousarray(a, dtype=np.int64)
-                                             for a in (self.feature, self.left, self.right, self.roots))
-        return cached
 
     def _levels(self):
         """The trees deepest first, their roots, how many are deeper than each level, and
