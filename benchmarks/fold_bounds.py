@@ -24,9 +24,13 @@ frames (every dataset's validation part and the fold's block: what the model doe
 the fold's Cocktail Party block alone, and each of these with one cut for both T (the best
 summed F1). The test blocks' means of each rule are printed beside, not used to choose.
 
+``--file dsutils/CocktailParty`` reads Cocktail Party from the DS_utils text file (the one
+DANTE's authors read) instead of the GCFF ``.mat``, and ``--protocol cv5-dante`` takes
+DANTE's folds for the bounds; ``--no-rules`` skips the cut-rule comparison.
+
 Not a test: about four minutes (ten trainings).
 
-    python benchmarks/fold_bounds.py [--json out.json]
+    python benchmarks/fold_bounds.py [--file NAME] [--protocol cv5|cv5-dante] [--no-rules] [--json out.json]
 """
 
 import argparse
@@ -51,15 +55,19 @@ def main():
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--json", default=None)
+    ap.add_argument("--file", default="CocktailParty", help="CocktailParty (the .mat) or dsutils/CocktailParty")
+    ap.add_argument("--protocol", default="cv5", choices=("cv5", "cv5-dante"))
+    ap.add_argument("--no-rules", action="store_true")
     args = ap.parse_args()
     data = {n: load_dataset(n) for n in ALL_DATASETS}
-    cp = data["CocktailParty"]
+    data["CocktailParty"] = cp = load_dataset(args.file)
     cache = FeatureCache()
     cuts = AffinityDetector.CUTS
     rows = []
+    print(f"{args.file}, {args.protocol}")
     print(f"{'fold':>5}{'model':>16}{'one cut a block':>18}{'one cut a frame':>18}")
     for k in range(1, 6):
-        split = f"cv5-fold{k}"
+        split = f"{args.protocol}-fold{k}"
         det = AffinityDetector(seed=0).fit(*_pair_training(data, cp_split=split), cache=cache)
         test = cp.frames[split_parts(len(cp), split)["test"]]
         truth = [f.groups for f in test]
@@ -82,9 +90,10 @@ def main():
     mean = {T: {m: float(np.mean([r[T][m] for r in rows])) for m in ("model", "block_best", "frame_best")}
             for T in ("2/3", "1")}
     print(f"{'mean':>5}" + "".join(f"{mean['2/3'][m]:>10.3f} / {mean['1'][m]:.3f}" for m in ("model", "block_best", "frame_best")))
-    rules = cut_rules(data, cache)
+    rules = None if args.no_rules else cut_rules(data, cache)
     if args.json:
-        Path(args.json).write_text(json.dumps({"folds": rows, "mean": mean, "cut_rules": rules}, indent=1))
+        Path(args.json).write_text(json.dumps({"file": args.file, "protocol": args.protocol, "folds": rows,
+                                               "mean": mean, "cut_rules": rules}, indent=1))
     return 0
 
 

@@ -354,3 +354,28 @@ def test_the_committed_report_runs_dante_on_both_protocols_and_files():
     own = ours[("DANTE's", "DS_utils")]
     mean = [sum(v[i] for v in own) / 5 for i in (0, 1)]
     assert all(abs(m - a) <= 0.03 for m, a in zip(mean, DANTE_MEAN)), (mean, DANTE_MEAN)
+
+
+def test_the_committed_report_runs_the_put_forward_model_on_dantes_file_and_frames():
+    """The put-forward pair model is scored on the DS_utils file too, under both protocols,
+    on the same test blocks as DANTE, its predictions read from that file's frames."""
+    import json
+
+    from ospace_lib import load_dataset
+    from ospace_lib.experiments.beyond import DSUTILS_CP, PUT_FORWARD
+    from ospace_lib.experiments.dante import PROTOCOLS, fold_rows
+    from ospace_lib.results import load_results
+
+    r = load_results()
+    pair = {(p, f) for label, p, f, _ in fold_rows(r) if label == "pair model (put forward)"}
+    assert pair == {(p, f) for p in ("ours", "DANTE's") for f in ("GCFF .mat", "DS_utils")}
+    ds = load_dataset(DSUTILS_CP)
+    for protocol, _ in PROTOCOLS:
+        for k in range(1, 6):
+            for suffix in ("", "-T1"):
+                e = r.find(PUT_FORWARD + suffix, f"{protocol}-fold{k}", "test", DSUTILS_CP)
+                assert e["frames"] == [64 * (k - 1), 64 * k] and 0.0 < e["threshold"] < 1.0
+                preds = [json.loads(x) for x in r.pred_path(e).read_text().splitlines()]
+                assert [p["timestamp"] for p in preds] == [f.timestamp for f in ds.frames]
+                # the DS_utils file numbers its people 1..6 (the .mat: 198..205)
+                assert all(set(m) <= set(f.ids.tolist()) for p, f in zip(preds, ds.frames) for m in p["groups"])

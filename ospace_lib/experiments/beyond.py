@@ -27,7 +27,8 @@ from .splits import dataset_room_image, part_frames, split_parts
 from ..predictions import write_predictions
 from ..reference import DANTE_MEAN, FOLD_TARGET
 
-__all__ = ["beyond_runs", "beyond_markdown", "build_pretrained", "OTHER_DATASETS", "PUT_FORWARD", "NO_SCENES"]
+__all__ = ["beyond_runs", "beyond_markdown", "build_pretrained", "dsutils_fold_runs", "OTHER_DATASETS", "PUT_FORWARD",
+           "NO_SCENES", "DSUTILS_CP"]
 
 OTHER_DATASETS = ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA")
 ALL_DATASETS = ("CocktailParty",) + OTHER_DATASETS
@@ -135,6 +136,30 @@ def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
     return det.save(WEIGHTS["affinity"].path if path is None else path)
 
 
+#: The Cocktail Party file DANTE's authors read (DS_utils text; the same people and groups
+#: as the ``.mat``, orientations that differ for many people).
+DSUTILS_CP = "dsutils/CocktailParty"
+
+
+def dsutils_fold_runs(data, out: Path, entry, cache=None, seed: int = 0, **aff_kw) -> list:
+    """The put-forward recipe on the five folds of the DS_utils Cocktail Party file, under
+    both protocols (``cv5``, ``cv5-dante``): its Cocktail Party frames come from that file,
+    every other dataset and the synthetic scenes as usual, so that it meets DANTE's
+    authors' saved results on their own file, frames and protocol. Scores the test block
+    (and, under ``cv5``, the validation block) of each fold."""
+    from ..beyond.affinity import AffinityDetector
+
+    ds = load_dataset(DSUTILS_CP)
+    with_file = dict(data, CocktailParty=ds)
+    entries = []
+    for split in [f"cv5{p}-fold{k}" for p in ("", "-dante") for k in range(1, 6)]:
+        aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pair_training(with_file, cp_split=split), cache=cache)
+        sp = split_parts(len(ds), split)
+        parts = [("test", sp["test"])] if "dante" in split else [("val", sp["val"]), ("test", sp["test"])]
+        entries += _write_affinity(aff, ds, PUT_FORWARD, split, out, entry, parts, cache)
+    return entries
+
+
 def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
     """Run every ``beyond-`` experiment; ``entry`` makes a results.json entry from a written
     prediction file (see reproduce). Unless ``quick``, rewrites both committed checkpoints."""
@@ -220,6 +245,11 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
                                                             cache=cache)
             entries += _write_affinity(aff, cp, NO_SCENES, split, out, entry, parts, cache)
             stamp(f"{NO_SCENES} {split}", t)
+
+    # --- the same folds on the DS_utils file, the one DANTE's authors read ---------------
+    t = time.time()
+    entries += dsutils_fold_runs(data, out, entry, cache, seed=seed, **aff_kw)
+    stamp(f"{PUT_FORWARD} on {DSUTILS_CP}, both protocols", t)
 
     # --- GCFF on SALSA: stride and mdl tuned on its training frames ----------------------
     t = time.time()

@@ -13,8 +13,9 @@ hyper-parameters, one seed) on every fold of
 
 The test blocks are the same 64 frames under both protocols, so every row of the table
 is scored on the same frames. GCFF (Cocktail Party's published setting) is run on the
-DS_utils file too, and the put-forward pair model is trained under DANTE's protocol
-as well, so that the comparison with DANTE is like for like.
+DS_utils file too, and the put-forward pair model is trained under both protocols on
+both files (:func:`~ospace_lib.experiments.beyond.dsutils_fold_runs` for the DS_utils
+one), so that the comparison with DANTE is like for like: same file, frames and protocol.
 """
 
 from __future__ import annotations
