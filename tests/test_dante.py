@@ -6,6 +6,7 @@ The detectors here are small and trained for a few epochs: the file stays well u
 
 import json
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -379,3 +380,22 @@ def test_the_committed_report_runs_the_put_forward_model_on_dantes_file_and_fram
                 assert [p["timestamp"] for p in preds] == [f.timestamp for f in ds.frames]
                 # the DS_utils file numbers its people 1..6 (the .mat: 198..205)
                 assert all(set(m) <= set(f.ids.tolist()) for p, f in zip(preds, ds.frames) for m in p["groups"])
+
+
+def test_a_fold_trained_in_a_worker_process_writes_the_same_predictions(tmp_path):
+    """reproduce trains DANTE's folds side by side in spawned processes: each fold is seeded
+    on its own, so a worker writes byte for byte what training it here writes."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ospace_lib.experiments.dante import _train_fold
+
+    here, there = tmp_path / "here", tmp_path / "there"
+    for d in (here, there):
+        (d / "preds").mkdir(parents=True)
+    a = _train_fold("dsutils/CocktailParty", "cv5-dante", 2, 0, True, str(here))
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        b = pool.submit(_train_fold, "dsutils/CocktailParty", "cv5-dante", 2, 0, True, str(there)).result()
+    assert [x[:2] + x[3:] for x in a] == [x[:2] + x[3:] for x in b]
+    for (_, _, pa, *_), (_, _, pb, *_) in zip(a, b):
+        assert Path(pa).read_bytes() == Path(pb).read_bytes() and Path(pa).stat().st_size > 0

@@ -20,8 +20,11 @@ one), so that the comparison with DANTE is like for like: same file, frames and 
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from ..datasets import load_dataset
@@ -49,14 +52,54 @@ def _slug(name: str) -> str:
     return name.replace("/", "-")
 
 
-def dante_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
+def _train_fold(name: str, protocol: str, k: int, seed: int, quick: bool, out: str) -> list:
+    """Train DANTE on one fold of one file and write both T's prediction files; returns
+    ``[(T, suffix, prediction file, threshold, best epoch)]``. A module-level function, so
+    that a worker process can run it."""
+    from ..baselines.dante import DanteDetector
+
+    t = time.time()
+    ds = load_dataset(name)
+    split = f"{protocol}-fold{k}"
+    p = split_parts(len(ds), split)
+    det = DanteDetector(seed=seed, **({"max_epochs": 2} if quick else {}))
+    det.fit(part_frames(ds, p["train"]), part_frames(ds, p["val"]))
+    got = []
+    for T, suffix in (("2/3", ""), ("1", "-T1")):
+        pred = Path(out) / "preds" / f"dante{suffix}-{split}-{_slug(name)}.jsonl"
+        write_predictions(pred, ds.frames, det.predict_frames(ds.frames, T=T))
+        got.append((T, suffix, str(pred), det.thresholds_[T], det.history["best_epoch"]))
+    _log(f"DANTE {name} {split}: {time.time() - t:.0f} s")
+    return got
+
+
+def dante_runs(out: Path, entry, quick: bool = False, seed: int = 0, workers: int | None = None) -> list:
     """Train and score DANTE on 2 files x 2 protocols x 5 folds; GCFF on the DS_utils file.
 
     ``entry`` makes a results.json entry from a written prediction file (see reproduce).
-    ``quick`` trains two epochs a fold (for tests)."""
-    from ..baselines.dante import DanteDetector
+    ``quick`` trains two epochs a fold (for tests). The 20 trainings are independent and
+    each computes on one torch thread, so they run side by side in ``workers`` processes
+    (1 runs them here, one after another). Each fold is seeded on its own, so the
+    prediction files and entries are the same either way. The workers are spawned, so
+    they import the ``__main__`` module again; by default (None) they are used, one per
+    CPU and at most 2, only where that is safe: under ``python -m`` (``make reproduce``)
+    or in an interactive session, not from a script, which might lack the
+    ``if __name__ == "__main__":`` guard (pass ``workers`` to choose)."""
     from ..baselines.gcff import GCFF
 
+    jobs = [(name, protocol, k) for name, _ in FILES for protocol, _ in PROTOCOLS for k in range(1, 6)]
+    if workers is None:
+        main = sys.modules.get("__main__")
+        safe = getattr(main, "__spec__", None) is not None or not hasattr(main, "__file__")
+        workers = min(2, os.cpu_count() or 1) if safe else 1
+    workers = max(1, int(workers))
+    if workers == 1:
+        done = [_train_fold(n, p, k, seed, quick, str(out)) for n, p, k in jobs]
+    else:
+        # spawned, not forked: the parent has run torch's thread pools already
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            done = list(pool.map(_train_fold, *zip(*[(n, p, k, seed, quick, str(out)) for n, p, k in jobs])))
+    trained = dict(zip(jobs, done))
     entries = []
     for name, _ in FILES:
         ds = load_dataset(name)
@@ -69,19 +112,13 @@ def dante_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
                 entries.append(entry("gcff", "gcff", name, f"cv5-fold{k}", "test", sl, pred))
         for protocol, _ in PROTOCOLS:
             for k in range(1, 6):
-                t = time.time()
                 split = f"{protocol}-fold{k}"
-                p = split_parts(len(ds), split)
-                det = DanteDetector(seed=seed, **({"max_epochs": 2} if quick else {}))
-                det.fit(part_frames(ds, p["train"]), part_frames(ds, p["val"]))
-                for T, suffix in (("2/3", ""), ("1", "-T1")):
-                    pred = out / "preds" / f"dante{suffix}-{split}-{_slug(name)}.jsonl"
-                    write_predictions(pred, ds.frames, det.predict_frames(ds.frames, T=T))
-                    e = entry("dante" + suffix, "dante", name, split, "test", p["test"], pred)
+                test = split_parts(len(ds), split)["test"]
+                for T, suffix, pred, threshold, epoch in trained[(name, protocol, k)]:
+                    e = entry("dante" + suffix, "dante", name, split, "test", test, Path(pred))
                     # (no wall-clock seconds here: a rerun writes the same results.json)
-                    e.update(tuned_for=f"T={T}", threshold=det.thresholds_[T], epoch=det.history["best_epoch"])
+                    e.update(tuned_for=f"T={T}", threshold=threshold, epoch=epoch)
                     entries.append(e)
-                _log(f"DANTE {name} {split}: {time.time() - t:.0f} s")
     return entries
 
 
