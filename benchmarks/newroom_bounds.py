@@ -26,10 +26,16 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    ``calibrate_on`` would do on the robot's unlabelled frames), and with the best cuts in
    hindsight: one for all five draws (what the best rule that sets a cut for this noise
    could reach) and one for each draw.
+4. **A cut for rooms no training set shows, chosen by leaving rooms out.** The committed
+   cut is tuned on the training datasets' own validation parts, where the detector knows
+   the room. Could a cut chosen for unseen rooms do better there? For each room, the
+   cut that scores best on the *other* rooms, each scored zero-shot by the detector that
+   left it out (all frames; Coffee Break's two sequences are one room), beside the
+   detector's own cut and each room's best cut in hindsight.
 
 Not a test: about ten minutes on the 2-core CPU (three trainings).
 
-    python benchmarks/newroom_bounds.py [--sections 1,2,3] [--json out.json]
+    python benchmarks/newroom_bounds.py [--sections 1,2,3,4] [--json out.json]
 """
 
 import argparse
@@ -227,7 +233,7 @@ def main():
     from ospace_lib.experiments.beyond import ALL_DATASETS, LODO, _pair_training
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--sections", default="1,2,3")
+    ap.add_argument("--sections", default="1,2,3,4")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     sections = {int(x) for x in args.sections.split(",")}
@@ -235,11 +241,11 @@ def main():
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     cache = FeatureCache()
     lodo = {}
-    for left, names in LODO.items() if sections & {1, 2} else ():
+    for left, names in LODO.items() if sections & {1, 2, 4} else ():
         det = AffinityDetector(seed=0).fit(*_pair_training(data, [n for n in ALL_DATASETS if n not in names]),
                                            cache=cache)
         lodo.update({n: det for n in names})
-    out = {"hindsight": {}, "variants": {}, "noise": {}}
+    out = {"hindsight": {}, "variants": {}, "noise": {}, "room_cut": {}}
 
     fmt = lambda v: f"{v[0]:.3f} / {v[1]:.3f}"  # noqa: E731
     if sections & {1, 2}:
@@ -248,6 +254,8 @@ def main():
         variant_rows(data, lodo, cache, out, fmt)
     if 3 in sections:
         noise_rows(data, out, fmt)
+    if 4 in sections:
+        room_cut_rows(data, lodo, cache, out, fmt)
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1))
     return 0
@@ -339,6 +347,37 @@ def noise_rows(data, out, fmt):
     print("|---|---|---|")
     for k, v in rows.items():
         print(f"| {k} | {fmt(v)} | {clean[0] - v[0]:.3f} |")
+
+
+def room_cut_rows(data, lodo, cache, out, fmt):
+    from ospace_lib.beyond.adapt import sweep_cuts
+    from ospace_lib.experiments.beyond import LODO
+
+    room = {n: left for left, names in LODO.items() for n in names}
+    cuts = lodo[next(iter(lodo))].CUTS
+    table = {}
+    for name, det in lodo.items():
+        frames = list(data[name].frames)
+        got = sweep_cuts(frames, det.frame_probabilities(frames, cache), cuts)
+        table[name] = {float(c): f1s(frames, g) for c, g in got.items()}
+    rows = {"its own cut (zero-shot)": [], "the cut best on the other rooms": [], "its best cut in hindsight": []}
+    chosen = {}
+    for name, det in lodo.items():
+        others = [m for m in lodo if room[m] != room[name]]
+        mean = {c: np.mean([table[m][c] for m in others], axis=0) for c in table[name]}
+        pick = [max(mean, key=lambda c: (round(mean[c][i], 9), -abs(c - 0.5))) for i in (0, 1)]
+        chosen[name] = pick
+        rows["its own cut (zero-shot)"].append([table[name][det.thresholds_[T]][i] for i, T in enumerate(TS)])
+        rows["the cut best on the other rooms"].append([table[name][pick[i]][i] for i in (0, 1)])
+        rows["its best cut in hindsight"].append(np.max(list(table[name].values()), axis=0).tolist())
+    print("\n## 4. A cut for unseen rooms, chosen by leaving rooms out (all frames, F1 T=2/3 / T=1)\n")
+    print("| cut | " + " | ".join(lodo) + " | mean |")
+    print("|---|" + "---|" * (len(lodo) + 1))
+    for label, v in rows.items():
+        print(f"| {label} | " + " | ".join(fmt(x) for x in v) + f" | {fmt(np.mean(v, axis=0))} |")
+    print("\ncuts chosen on the other rooms: " + ", ".join(f"{n} {c[0]:g} / {c[1]:g}" for n, c in chosen.items()))
+    out["room_cut"] = {"rows": {k: np.asarray(v).tolist() for k, v in rows.items()}, "chosen": chosen,
+                       "tables": {n: {str(c): v for c, v in t.items()} for n, t in table.items()}}
 
 
 if __name__ == "__main__":
