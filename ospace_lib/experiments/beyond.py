@@ -136,6 +136,17 @@ def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
     return det.save(WEIGHTS["affinity"].path if path is None else path)
 
 
+#: Cocktail Party's five sequential folds under both protocols, ours then DANTE's.
+FOLD_SPLITS = tuple(f"cv5{p}-fold{k}" for p in ("", "-dante") for k in range(1, 6))
+
+
+def _fold_parts(n: int, split: str) -> list:
+    """The parts of a fold that are scored: the test block, and under our protocol the
+    validation block too (DANTE's validation frames sandwich the test block)."""
+    sp = split_parts(n, split)
+    return [("test", sp["test"])] if "dante" in split else [("val", sp["val"]), ("test", sp["test"])]
+
+
 #: The Cocktail Party file DANTE's authors read (DS_utils text; the same people and groups
 #: as the ``.mat``, orientations that differ for many people).
 DSUTILS_CP = "dsutils/CocktailParty"
@@ -152,11 +163,9 @@ def dsutils_fold_runs(data, out: Path, entry, cache=None, seed: int = 0, **aff_k
     ds = load_dataset(DSUTILS_CP)
     with_file = dict(data, CocktailParty=ds)
     entries = []
-    for split in [f"cv5{p}-fold{k}" for p in ("", "-dante") for k in range(1, 6)]:
+    for split in FOLD_SPLITS:
         aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pair_training(with_file, cp_split=split), cache=cache)
-        sp = split_parts(len(ds), split)
-        parts = [("test", sp["test"])] if "dante" in split else [("val", sp["val"]), ("test", sp["test"])]
-        entries += _write_affinity(aff, ds, PUT_FORWARD, split, out, entry, parts, cache)
+        entries += _write_affinity(aff, ds, PUT_FORWARD, split, out, entry, _fold_parts(len(ds), split), cache)
     return entries
 
 
@@ -223,12 +232,10 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
 
     # --- the put-forward model: every dataset's training frames and synthetic scenes ----
     # (DANTE's protocol too: its validation blocks sandwich the test block, so only the test is scored)
-    for split in ["seq80"] + [f"cv5{p}-fold{k}" for p in ("", "-dante") for k in range(1, 6)]:
+    for split in ("seq80",) + FOLD_SPLITS:
         t = time.time()
         aff = AffinityDetector(seed=seed, **aff_kw).fit(*_pair_training(data, cp_split=split), cache=cache)
-        sp = split_parts(len(cp), split)
-        parts = (seq_parts if split == "seq80" else [("test", sp["test"])] if "dante" in split
-                 else [("val", sp["val"]), ("test", sp["test"])])
+        parts = seq_parts if split == "seq80" else _fold_parts(len(cp), split)
         entries += _write_affinity(aff, cp, PUT_FORWARD, split, out, entry, parts, cache)
         if split == "seq80":
             for n in OTHER_DATASETS:
