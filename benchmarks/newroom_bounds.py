@@ -25,7 +25,10 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    copies), with the label-free cut of each draw's own perturbed frames (what
    ``calibrate_on`` would do on the robot's unlabelled frames), and with the best cuts in
    hindsight: one for all five draws (what the best rule that sets a cut for this noise
-   could reach) and one for each draw.
+   could reach) and one for each draw. Then a test-time smoothing for a known noise: each
+   noisy frame's probabilities averaged over 16 copies of it perturbed again by half that
+   noise, at the detector's own cuts; on the test draws and, to judge it, on five draws of
+   the validation frames perturbed the same way.
 4. **A cut for rooms no training set shows, chosen by leaving rooms out.** The committed
    cut is tuned on the training datasets' own validation parts, where the detector knows
    the room. Could a cut chosen for unseen rooms do better there? For each room, the
@@ -342,11 +345,42 @@ def noise_rows(data, out, fmt):
                 [f for fr in draws for f in fr], [p for ps in draw_probs for p in ps]),
             "best cut of each draw, in hindsight": np.mean([hindsight(fr, ps) for fr, ps in zip(draws, draw_probs)],
                                                            axis=0).tolist()}
+    # test-time smoothing: each noisy frame's probabilities averaged over copies of it
+    # perturbed again by half the noise, the detector's own cuts (judged first on the
+    # validation frames, five draws of their own)
+    label = "averaged over 16 copies re-perturbed by half the noise"
+    rows[label] = np.mean([scored(det, fr, None, smoothed_probabilities(det, fr, d))
+                                        for d, fr in enumerate(draws)], axis=0).tolist()
+    vdraws = perturbed_sets(list(cp.frames[parts["val"]]), draws=5, seed=1)[HEADLINE]
+    out["noise_validation"] = {
+        "as it is": np.mean([scored(det, fr, None) for fr in vdraws], axis=0).tolist(),
+        label: np.mean([scored(det, fr, None, smoothed_probabilities(det, fr, d))
+                                     for d, fr in enumerate(vdraws)], axis=0).tolist()}
     out["noise"] = rows
     print("| detector | F1 | lost at T=2/3 |")
     print("|---|---|---|")
     for k, v in rows.items():
         print(f"| {k} | {fmt(v)} | {clean[0] - v[0]:.3f} |")
+    print("\nThe same perturbation of Cocktail Party's validation frames (five draws of their own):\n")
+    print("| detector | F1 |")
+    print("|---|---|")
+    for k, v in out["noise_validation"].items():
+        print(f"| {k} | {fmt(v)} |")
+
+
+def smoothed_probabilities(det, frames, draw: int, copies: int = 16, share: float = 0.5):
+    """Each frame's pair probabilities averaged over ``copies`` copies of it perturbed again
+    by ``share`` of the headline noise (seeded by ``draw``): a smoothing of the detector
+    over the noise it is known to see."""
+    from ospace_lib.beyond.scenes import perturb_frame
+    from ospace_lib.experiments.robustness import HEADLINE
+
+    rng = np.random.default_rng([99, draw])
+    out = []
+    for f in frames:
+        again = [perturb_frame(f, rng, HEADLINE[0] * share, np.radians(HEADLINE[1]) * share) for _ in range(copies)]
+        out.append(np.mean(det.frame_probabilities(again), axis=0))
+    return out
 
 
 def room_cut_rows(data, lodo, cache, out, fmt):
