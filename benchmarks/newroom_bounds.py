@@ -350,12 +350,12 @@ def noise_rows(data, out, fmt):
     # validation frames, five draws of their own)
     label = "averaged over 16 copies re-perturbed by half the noise"
     rows[label] = np.mean([scored(det, fr, None, smoothed_probabilities(det, fr, d))
-                                        for d, fr in enumerate(draws)], axis=0).tolist()
+                           for d, fr in enumerate(draws)], axis=0).tolist()
     vdraws = perturbed_sets(list(cp.frames[parts["val"]]), draws=5, seed=1)[HEADLINE]
     out["noise_validation"] = {
         "as it is": np.mean([scored(det, fr, None) for fr in vdraws], axis=0).tolist(),
         label: np.mean([scored(det, fr, None, smoothed_probabilities(det, fr, d))
-                                     for d, fr in enumerate(vdraws)], axis=0).tolist()}
+                        for d, fr in enumerate(vdraws)], axis=0).tolist()}
     out["noise"] = rows
     print("| detector | F1 | lost at T=2/3 |")
     print("|---|---|---|")
