@@ -72,7 +72,7 @@ def main():
     import numpy as np
 
     from ospace_lib import load_dataset
-    from ospace_lib.baselines.dante import THRESHOLDS, dominant_sets, groups_from_sets
+    from ospace_lib.baselines.dante import THRESHOLDS, _labels, dominant_sets, groups_from_sets
     from ospace_lib.beyond.adapt import sweep_cuts
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
     from ospace_lib.experiments import beyond as B
@@ -111,16 +111,8 @@ def main():
             iu = [np.triu_indices(f.n_people, 1) for f in frames]
             return sweep_cuts(frames, [A[i, j] for A, (i, j) in zip(mats, iu)], grids[decoder])
         sets = [dominant_sets(A) if f.n_people >= 2 else [] for f, A in zip(frames, mats)]
-        out = {}
-        for thr in grids[decoder]:
-            got = []
-            for f, s in zip(frames, sets):
-                lab = np.arange(f.n_people) + f.n_people  # alone unless in a kept set
-                for g, m in enumerate(groups_from_sets(s, thr)):
-                    lab[list(m)] = g
-                got.append(labels_to_groups(f.ids, lab))
-            out[float(thr)] = got
-        return out
+        return {float(thr): [labels_to_groups(f.ids, _labels(f.n_people, groups_from_sets(s, thr)))
+                             for f, s in zip(frames, sets)] for thr in grids[decoder]}
 
     res = []
     for k in range(1, 6):

@@ -26,10 +26,10 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    ``calibrate_on`` would do on the robot's unlabelled frames), and with the best cuts in
    hindsight: one for all five draws (what the best rule that sets a cut for this noise
    could reach) and one for each draw; how much the five-draw mean moves (five other
-   draws, and twenty draws that hold the report's five). Then a test-time smoothing for a known noise: each
-   noisy frame's probabilities averaged over 16 copies of it perturbed again by half that
-   noise, at the detector's own cuts; on the test draws and, to judge it, on five draws of
-   the validation frames perturbed the same way.
+   draws, and twenty draws that hold the report's five). Then a test-time smoothing for a
+   known noise: each noisy frame's probabilities averaged over 16 copies of it perturbed
+   again by half that noise, at the detector's own cuts; on the test draws and, to judge
+   it, on five draws of the validation frames perturbed the same way.
 4. **A cut for rooms no training set shows, chosen by leaving rooms out.** The committed
    cut is tuned on the training datasets' own validation parts, where the detector knows
    the room. Could a cut chosen for unseen rooms do better there? For each room, the
@@ -346,15 +346,15 @@ def noise_rows(data, out, fmt):
                 [f for fr in draws for f in fr], [p for ps in draw_probs for p in ps]),
             "best cut of each draw, in hindsight": np.mean([hindsight(fr, ps) for fr, ps in zip(draws, draw_probs)],
                                                            axis=0).tolist()}
-    # test-time smoothing: each noisy frame's probabilities averaged over copies of it
-    # perturbed again by half the noise, the detector's own cuts (judged first on the
-    # validation frames, five draws of their own)
     # how much the five-draw mean itself moves: five other draws, and twenty (the report's
     # five among them)
     rows["as it is, five other draws"] = np.mean(
         [scored(det, fr, None) for fr in perturbed_sets(test, draws=5, seed=1)[HEADLINE]], axis=0).tolist()
     rows["as it is, twenty draws"] = np.mean(
         [scored(det, fr, None) for fr in perturbed_sets(test, draws=20, seed=0)[HEADLINE]], axis=0).tolist()
+    # test-time smoothing: each noisy frame's probabilities averaged over copies of it
+    # perturbed again by half the noise, the detector's own cuts (judged first on the
+    # validation frames, five draws of their own)
     label = "averaged over 16 copies re-perturbed by half the noise"
     rows[label] = np.mean([scored(det, fr, None, smoothed_probabilities(det, fr, d))
                            for d, fr in enumerate(draws)], axis=0).tolist()
