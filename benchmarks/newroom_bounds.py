@@ -36,10 +36,17 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    cut that scores best on the *other* rooms, each scored zero-shot by the detector that
    left it out (all frames; Coffee Break's two sequences are one room), beside the
    detector's own cut and each room's best cut in hindsight.
+5. **The label-free cut online.** ``calibrate`` reads every frame of a room at once
+   (what ``pretrained(calibrate_on=frames)`` does). A detector that must decide frame by
+   frame, as ``pretrained()`` with no frames given, could only choose its cut from the
+   frames seen so far. Zero-shot, all frames, each frame cut where the label-free rule
+   picks on: that frame alone; the last 5 or 20 frames; every frame so far (a robot that
+   keeps what it has seen); beside the detector's own cut and ``calibrate`` on the
+   whole sequence (which reads frames not yet seen).
 
 Not a test: about ten minutes on the 2-core CPU (three trainings).
 
-    python benchmarks/newroom_bounds.py [--sections 1,2,3,4] [--json out.json]
+    python benchmarks/newroom_bounds.py [--sections 1,2,3,4,5] [--json out.json]
 """
 
 import argparse
@@ -237,7 +244,7 @@ def main():
     from ospace_lib.experiments.beyond import ALL_DATASETS, LODO, _pair_training
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--sections", default="1,2,3,4")
+    ap.add_argument("--sections", default="1,2,3,4,5")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     sections = {int(x) for x in args.sections.split(",")}
@@ -245,11 +252,11 @@ def main():
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     cache = FeatureCache()
     lodo = {}
-    for left, names in LODO.items() if sections & {1, 2, 4} else ():
+    for left, names in LODO.items() if sections & {1, 2, 4, 5} else ():
         det = AffinityDetector(seed=0).fit(*_pair_training(data, [n for n in ALL_DATASETS if n not in names]),
                                            cache=cache)
         lodo.update({n: det for n in names})
-    out = {"hindsight": {}, "variants": {}, "noise": {}, "room_cut": {}}
+    out = {"hindsight": {}, "variants": {}, "noise": {}, "room_cut": {}, "online_cut": {}}
 
     fmt = lambda v: f"{v[0]:.3f} / {v[1]:.3f}"  # noqa: E731
     if sections & {1, 2}:
@@ -260,6 +267,8 @@ def main():
         noise_rows(data, out, fmt)
     if 4 in sections:
         room_cut_rows(data, lodo, cache, out, fmt)
+    if 5 in sections:
+        online_cut_rows(data, lodo, cache, out, fmt)
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1))
     return 0
@@ -419,6 +428,66 @@ def room_cut_rows(data, lodo, cache, out, fmt):
     print("\ncuts chosen on the other rooms: " + ", ".join(f"{n} {c[0]:g} / {c[1]:g}" for n, c in chosen.items()))
     out["room_cut"] = {"rows": {k: np.asarray(v).tolist() for k, v in rows.items()}, "chosen": chosen,
                        "tables": {n: {str(c): v for c, v in t.items()} for n, t in table.items()}}
+
+
+def online_cut_rows(data, lodo, cache, out, fmt):
+    """Section 5: the label-free cut chosen from the frames seen so far."""
+    from ospace_lib.beyond.adapt import gcff_partitions, label_free_thresholds, sweep_cuts
+    from ospace_lib.groups import labels_to_groups
+    from ospace_lib.metrics import match_frame
+
+    windows = {"that frame alone": 1, "the last 5 frames": 5, "the last 20 frames": 20, "every frame so far": None}
+    rows = {"its own cut (zero-shot)": [], **{f"label-free, {w}": [] for w in windows},
+            "calibrate on the whole sequence (reads frames not yet seen)": []}
+    for name, det in lodo.items():
+        frames = list(data[name].frames)
+        n_gcff = len(det.gcff_grid)
+        feats = [det._features(f, cache) for f in frames]
+        probs = [det._probabilities(X) for X in feats]
+        truth = [f.groups for f in frames]
+        got = sweep_cuts(frames, probs, det.CUTS)
+        cuts = list(got)
+        # agreement of every cut with every GCFF setting, per frame: precision and recall
+        # (the label-free rule's score is the F1 of their means over the frames it reads,
+        # best over the settings, as ``calibrate`` scores its frames)
+        pr = np.zeros((len(frames), len(cuts), n_gcff, 2, 2))
+        ok = np.array([f.n_people >= 2 for f in frames])
+        for k, f in enumerate(frames):
+            if not ok[k]:
+                continue
+            pseudo = [labels_to_groups(f.ids, lab) for lab in gcff_partitions(f.n_people, feats[k], n_gcff)]
+            for c, cut in enumerate(cuts):
+                for g, ps in enumerate(pseudo):
+                    for t, T in enumerate(TS):
+                        m = match_frame(ps, got[cut][k], T)
+                        pr[k, c, g, t] = m.precision, m.recall
+        csum = np.cumsum(np.where(ok[:, None, None, None, None], pr, 0.0), axis=0)
+        cnt = np.cumsum(ok)
+
+        def pick(k, w, t, T):
+            lo = 0 if w is None else max(0, k - w + 1)
+            n = cnt[k] - (cnt[lo - 1] if lo else 0)
+            if n == 0:
+                return det.thresholds_[T]
+            m = (csum[k] - (csum[lo - 1] if lo else 0))[:, :, t] / n          # (cuts, settings, 2)
+            f1 = np.where(m.sum(-1) > 0, 2 * m[..., 0] * m[..., 1] / np.maximum(m.sum(-1), 1e-12), 0.0).max(1)
+            return max(range(len(cuts)), key=lambda c: (round(f1[c], 9), -abs(cuts[c] - det.thresholds_[T]),
+                                                        -cuts[c]))
+
+        lf, _ = label_free_thresholds(frames, probs, feats, n_gcff, det.CUTS, prefer=det.thresholds_)
+        rows["its own cut (zero-shot)"].append([f1s(frames, got[det.thresholds_[T]])[t] for t, T in enumerate(TS)])
+        rows["calibrate on the whole sequence (reads frames not yet seen)"].append(
+            [f1s(frames, got[lf[T]])[t] for t, T in enumerate(TS)])
+        for label, w in windows.items():
+            rows[f"label-free, {label}"].append([f1s(frames, [got[cuts[pick(k, w, t, T)]][k] for k in range(len(frames))])[t]
+                                                 for t, T in enumerate(TS)])
+    print("\n## 5. The label-free cut online: chosen from the frames seen so far (zero-shot, all frames, "
+          "F1 T=2/3 / T=1)\n")
+    print("| cut | " + " | ".join(lodo) + " | mean |")
+    print("|---|" + "---|" * (len(lodo) + 1))
+    for label, v in rows.items():
+        print(f"| {label} | " + " | ".join(fmt(x) for x in v) + f" | {fmt(np.mean(v, axis=0))} |")
+    out["online_cut"] = {"rows": {k: np.asarray(v).tolist() for k, v in rows.items()}}
 
 
 if __name__ == "__main__":
