@@ -12,10 +12,19 @@ every dominant set a group), validation F1, the pair-level MSE of train, validat
 test frames, and the seconds each fold took. The authors' saved results
 (:data:`ospace_lib.reference.DANTE_FOLDS`) are printed beside ours.
 
+With ``--with-others K`` the training frames of every fold also hold the other datasets'
+(Coffee Break Seq1 and Seq2, SALSA): their ``seq80`` training parts as the put-forward pair
+model reads them, SALSA's thinned a further K times (K = 8 keeps one fold at about five
+minutes); validation stays the fold's Cocktail Party frames. It asks whether DANTE gains
+from every dataset, as the pair trees do, or does best on Cocktail Party alone. With
+``--scenes N`` they also hold N synthetic scenes drawn as the put-forward model's are
+(``ospace_lib.beyond.scenes``, the same seed; N = 200 gives exactly its scenes).
+
 Not part of the test suite (about a minute a fold on an idle two-core machine; 20 folds).
 
     python benchmarks/dante_folds.py [--out /tmp/dante_folds.json] [--data NAME ...] [--protocol P ...]
         [--seeds 0 1 2] [--folds 1 2 3 4 5] [--save-dir DIR]
+        [--with-others K] [--scenes N]
 
 Results already in ``--out`` are kept (a rerun only trains the folds that are missing).
 """
@@ -27,7 +36,20 @@ import sys
 import time
 
 
-def run_fold(ds, protocol, k, seed, save=None):
+def other_training_frames(salsa_every: int) -> list:
+    """The other datasets' training frames for ``--with-others``: each one's ``seq80``
+    training part as the pair model reads it, SALSA's thinned ``salsa_every`` times more."""
+    from ospace_lib import load_dataset
+    from ospace_lib.experiments import beyond as B
+
+    out = []
+    for n in B.OTHER_DATASETS:
+        train, _ = B._parts(load_dataset(n), "seq80")
+        out += list(train[::salsa_every] if n == "SALSA" else train)
+    return out
+
+
+def run_fold(ds, protocol, k, seed, save=None, extra_train=()):
     import numpy as np
 
     from ospace_lib.baselines import dante as D
@@ -37,7 +59,7 @@ def run_fold(ds, protocol, k, seed, save=None):
     p = split_parts(len(ds), f"{protocol}-fold{k}")
     train, val, test = (part_frames(ds, p[x]) for x in ("train", "val", "test"))
     t = time.perf_counter()
-    det = D.DanteDetector(seed=seed).fit(train, val)
+    det = D.DanteDetector(seed=seed).fit(list(train) + list(extra_train), val)
     sec = time.perf_counter() - t
     if save:
         det.save(save)
@@ -69,13 +91,25 @@ def main():
     ap.add_argument("--seeds", nargs="+", type=int, default=[0])
     ap.add_argument("--folds", nargs="+", type=int, default=[1, 2, 3, 4, 5])
     ap.add_argument("--save-dir", default=None, help="also write each fold's checkpoint here")
+    ap.add_argument("--with-others", type=int, default=0, metavar="K",
+                    help="also train on the other datasets, SALSA thinned K more times (0: Cocktail Party alone)")
+    ap.add_argument("--scenes", type=int, default=0, metavar="N",
+                    help="also train on N synthetic scenes (0: none)")
     args = ap.parse_args()
+    if args.with_others < 0 or args.scenes < 0:
+        ap.error("--with-others and --scenes must be 0 or more")
+    from ospace_lib.experiments import beyond as B
+
+    extra = (other_training_frames(args.with_others) if args.with_others else []) + (
+        B._scenes(args.scenes) if args.scenes else [])
+    tag = (f" +others/{args.with_others}" if args.with_others else "") + (
+        f" +scenes/{args.scenes}" if args.scenes else "")
     results = json.load(open(args.out)) if os.path.exists(args.out) else {}
     for name in args.data:
         ds = load_dataset(name)
         for protocol in args.protocol:
             for seed in args.seeds:
-                key = f"{name} {protocol} seed{seed}"
+                key = f"{name} {protocol} seed{seed}{tag}"
                 rows = {r["fold"]: r for r in results.get(key, [])}
                 for k in args.folds:
                     if k in rows:
@@ -83,8 +117,8 @@ def main():
                     save = None
                     if args.save_dir:
                         os.makedirs(args.save_dir, exist_ok=True)
-                        save = os.path.join(args.save_dir, f"{name.replace('/', '_')}_{protocol}_seed{seed}_fold{k}.npz")
-                    rows[k] = run_fold(ds, protocol, k, seed, save)
+                        save = os.path.join(args.save_dir, f"{name.replace('/', '_')}_{protocol}_seed{seed}{tag.replace(' +', '_').replace('/', '')}_fold{k}.npz")
+                    rows[k] = run_fold(ds, protocol, k, seed, save, extra)
                     r = rows[k]
                     print(f"{key} fold {k}: test {r['test']['2/3']:.3f} / {r['test']['1']:.3f} (authors "
                           f"{DANTE_FOLDS[k - 1][0]:.3f} / {DANTE_FOLDS[k - 1][1]:.3f}), val {r['val_tuned']['2/3']:.3f} / "
