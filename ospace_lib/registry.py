@@ -134,8 +134,11 @@ def pretrained(name: str = "affinity", *, T=None, calibrate_on=None):
         Frames of the room the detector will work in, labels not needed: its cuts are
         then chosen from them (``det.calibrate(frames)``, the label-free rule that beat
         the trained cut when each dataset was left out of training: mean F1 0.829 / 0.590
-        against 0.805 / 0.549). Without them the cuts are those tuned on the training
-        datasets' validation frames. Deterministic either way.
+        against 0.805 / 0.549). The more frames the better: chosen from each frame
+        alone the rule gains nothing (0.804 / 0.557), from every frame seen so far it
+        gives 0.822 / 0.576 (``benchmarks/newroom_bounds.py``, section 5), so a robot
+        can call this again on the frames it has seen. Without them the cuts are those
+        tuned on the training datasets' validation frames. Deterministic either way.
     """
     if name not in WEIGHTS:
         raise ValueError(f"no pretrained detector {name!r}; have {sorted(WEIGHTS)}")
