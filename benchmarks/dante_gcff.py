@@ -11,8 +11,8 @@ file (``cv5-dante``: validation the frames on each side of the test block), and 
 the validation and test frames of each fold.
 
 This is an experiment, not a library option: the variant is built by swapping the
-module's pair features and example packing inside the worker process that trains it
-(:func:`with_gcff`); the library's DANTE is untouched.
+module's pair features inside the worker process that trains it (:func:`with_gcff`);
+the library's DANTE is untouched.
 
     python benchmarks/dante_gcff.py [--workers 2]
 
@@ -36,8 +36,9 @@ TS = ("2/3", "1")
 
 
 def with_gcff():
-    """Swap ``ospace_lib.baselines.dante``'s pair features and example packing for ones
-    whose dyad rows end with the pair's GCFF co-memberships (this process only)."""
+    """Swap ``ospace_lib.baselines.dante``'s pair features for ones whose dyad rows end
+    with the pair's GCFF co-memberships (this process only; the mirror leaves them as
+    they are)."""
     from ospace_lib.baselines import dante as D
     from ospace_lib.beyond import affinity as AF
 
@@ -59,40 +60,7 @@ def with_gcff():
         return (np.concatenate([dyad, g], axis=2),
                 np.concatenate([ctx, np.zeros(ctx.shape[:2] + (n_g,))], axis=2), i, j)
 
-    class Examples(D._Examples):
-        """DANTE's packing, rows ``width`` wide."""
-
-        def __init__(self, frames, flip=False, targets=True):
-            dy, cx, ys, owner = [], [], [], []
-            self.sizes = []
-            for k, f in enumerate(frames):
-                d, c, _, _ = pair_features(f.xy, f.yaw, validate=False)
-                self.sizes.append(f.n_people)
-                if not len(d):
-                    continue
-                dy.append(d)
-                cx.append(c)
-                owner.append(np.full(len(d), k))
-                if targets:
-                    ys.append(D.pair_targets(f))
-            if flip and dy:                               # the mirror leaves the co-memberships as they are
-                dy, cx = dy + [D.mirror(d) for d in dy], cx + [D.mirror(c) for c in cx]
-                ys, owner = ys + ys, owner + owner
-            M = max([c.shape[1] for c in cx], default=0)
-            n = sum(len(d) for d in dy)
-            self.dyad = np.zeros((n, 2, width), np.float32)
-            self.context = np.zeros((n, M, width), np.float32)
-            self.mask = np.zeros((n, M), bool)
-            at = 0
-            for d, c in zip(dy, cx):
-                self.dyad[at:at + len(d)] = d
-                self.context[at:at + len(d), :c.shape[1]] = c
-                self.mask[at:at + len(d), :c.shape[1]] = True
-                at += len(d)
-            self.y = np.concatenate(ys).astype(np.float32) if ys else np.zeros(0, np.float32)
-            self.owner = np.concatenate(owner) if owner else np.zeros(0, int)
-
-    D.pair_features, D._Examples = pair_features, Examples
+    D.pair_features = pair_features    # _Examples packs rows as wide as these
     D.FEATURES = tuple(D.FEATURES) + tuple(f"gcff{k}" for k in range(n_g))
 
 

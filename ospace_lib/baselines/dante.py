@@ -364,8 +364,9 @@ class _Examples:
             owner = owner + owner
         M = max([c.shape[1] for c in cx], default=0)
         n = sum(len(d) for d in dy)
-        self.dyad = np.zeros((n, 2, 4), np.float32)
-        self.context = np.zeros((n, M, 4), np.float32)
+        width = dy[0].shape[2] if dy else len(FEATURES)    # a row's numbers, as pair_features gives them
+        self.dyad = np.zeros((n, 2, width), np.float32)
+        self.context = np.zeros((n, M, width), np.float32)
         self.mask = np.zeros((n, M), bool)
         at = 0
         for d, c in zip(dy, cx):
