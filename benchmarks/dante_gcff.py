@@ -43,7 +43,7 @@ def with_gcff():
     from ospace_lib.beyond import affinity as AF
 
     plain = D.pair_features
-    grid, n_g = AF.GCFF_GRID, len(AF.GCFF_GRID)
+    n_g = len(AF.GCFF_GRID)
     width = len(D.FEATURES) + n_g
 
     def pair_features(xy, yaw, *, validate=True):
@@ -52,7 +52,7 @@ def with_gcff():
         P = len(xy)
         if not len(i):
             return np.zeros((0, 2, width)), np.zeros((0, max(P - 2, 0), width)), i, j
-        X = AF.pair_features(xy, np.asarray(yaw, dtype=float).reshape(-1), grid, 10)[0]
+        X = AF.pair_features(xy, np.asarray(yaw, dtype=float).reshape(-1))[0]   # the trees' grid and iterations
         M = np.zeros((P, P, n_g))
         a, b = np.triu_indices(P, 1)
         M[a, b] = M[b, a] = X[:, -n_g:]                 # triu order -> every ordered pair

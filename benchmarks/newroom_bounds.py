@@ -432,7 +432,7 @@ def room_cut_rows(data, lodo, cache, out, fmt):
 
 def online_cut_rows(data, lodo, cache, out, fmt):
     """Section 5: the label-free cut chosen from the frames seen so far."""
-    from ospace_lib.beyond.adapt import gcff_partitions, label_free_thresholds, sweep_cuts
+    from ospace_lib.beyond.adapt import _pick, gcff_partitions, label_free_thresholds, sweep_cuts
     from ospace_lib.groups import labels_to_groups
     from ospace_lib.metrics import match_frame
 
@@ -461,7 +461,7 @@ def online_cut_rows(data, lodo, cache, out, fmt):
                     for t, T in enumerate(TS):
                         m = match_frame(ps, got[cut][k], T)
                         pr[k, c, g, t] = m.precision, m.recall
-        csum = np.cumsum(np.where(ok[:, None, None, None, None], pr, 0.0), axis=0)
+        csum = np.cumsum(pr, axis=0)      # frames of fewer than two people add nothing
         cnt = np.cumsum(ok)
 
         def pick(k, w, t, T):
@@ -471,15 +471,14 @@ def online_cut_rows(data, lodo, cache, out, fmt):
                 return det.thresholds_[T]
             m = (csum[k] - (csum[lo - 1] if lo else 0))[:, :, t] / n          # (cuts, settings, 2)
             f1 = np.where(m.sum(-1) > 0, 2 * m[..., 0] * m[..., 1] / np.maximum(m.sum(-1), 1e-12), 0.0).max(1)
-            return max(range(len(cuts)), key=lambda c: (round(f1[c], 9), -abs(cuts[c] - det.thresholds_[T]),
-                                                        -cuts[c]))
+            return _pick({cut: {T: f1[c]} for c, cut in enumerate(cuts)}, T, det.thresholds_[T])   # calibrate's ties
 
         lf, _ = label_free_thresholds(frames, probs, feats, n_gcff, det.CUTS, prefer=det.thresholds_)
         rows["its own cut (zero-shot)"].append([f1s(frames, got[det.thresholds_[T]])[t] for t, T in enumerate(TS)])
         rows["calibrate on the whole sequence (reads frames not yet seen)"].append(
             [f1s(frames, got[lf[T]])[t] for t, T in enumerate(TS)])
         for label, w in windows.items():
-            rows[f"label-free, {label}"].append([f1s(frames, [got[cuts[pick(k, w, t, T)]][k] for k in range(len(frames))])[t]
+            rows[f"label-free, {label}"].append([f1s(frames, [got[pick(k, w, t, T)][k] for k in range(len(frames))])[t]
                                                  for t, T in enumerate(TS)])
     print("\n## 5. The label-free cut online: chosen from the frames seen so far (zero-shot, all frames, "
           "F1 T=2/3 / T=1)\n")
