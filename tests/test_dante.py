@@ -399,3 +399,44 @@ def test_a_fold_trained_in_a_worker_process_writes_the_same_predictions(tmp_path
     assert [x[:2] + x[3:] for x in a] == [x[:2] + x[3:] for x in b]
     for (_, _, pa, *_), (_, _, pb, *_) in zip(a, b):
         assert Path(pa).read_bytes() == Path(pb).read_bytes() and Path(pa).stat().st_size > 0
+
+
+def test_one_output_rows_score_both_T_on_the_T1_detection():
+    """``fold_rows(one_output=True)`` reads both T from NAME-T1 (the detection DANTE's
+    protocol keeps), GCFF from its one entry; the default keeps each T's own cut."""
+    from ospace_lib.experiments.dante import fold_rows
+    from ospace_lib.results import Results
+
+    def entry(name, k, f23, f1, method="model", protocol="cv5-dante"):
+        return {"name": name, "method": method, "dataset": "dsutils/CocktailParty", "split": f"{protocol}-fold{k}",
+                "part": "test", "frames": [64 * (k - 1), 64 * k], "pred_file": f"reports/preds/{name}.jsonl",
+                "T=2/3": {"f1": f23}, "T=1": {"f1": f1}}
+
+    ex = []
+    for k in range(1, 6):
+        ex += [entry("dante", k, 0.9, 0.1), entry("dante-T1", k, 0.8, 0.7),
+               entry("gcff", k, 0.84, 0.64, "gcff", "cv5")]
+    per_T = {lbl: v for lbl, p, f, v in fold_rows(Results(ex)) if p != "ours"}
+    one = {lbl: v for lbl, p, f, v in fold_rows(Results(ex), one_output=True) if p != "ours"}
+    assert per_T["DANTE (ours)"] == [(0.9, 0.7)] * 5
+    assert one["DANTE (ours)"] == [(0.8, 0.7)] * 5
+    assert one["GCFF"] == per_T["GCFF"] == [(0.84, 0.64)] * 5  # one detection already
+    assert one["DANTE (its authors' saved results)"] == per_T["DANTE (its authors' saved results)"]
+
+
+def test_the_committed_report_scores_the_t1_detection_at_both_T():
+    """The report's one-detection table: the put-forward model on DANTE's file and protocol
+    scores both T on its T=1 files; at T=1 it is the per-T table's value."""
+    from ospace_lib.experiments.beyond import DSUTILS_CP, PUT_FORWARD
+    from ospace_lib.experiments.dante import fold_rows
+    from ospace_lib.results import load_results
+
+    r = load_results()
+    one = {(lbl, p, f): v for lbl, p, f, v in fold_rows(r, one_output=True)}
+    per_T = {(lbl, p, f): v for lbl, p, f, v in fold_rows(r)}
+    key = ("pair model (put forward)", "DANTE's", "DS_utils")
+    for k, (a, b) in enumerate(one[key], 1):
+        e = r.find(PUT_FORWARD + "-T1", f"cv5-dante-fold{k}", "test", DSUTILS_CP)
+        assert (a, b) == (e["T=2/3"]["f1"], e["T=1"]["f1"])
+        assert b == per_T[key][k - 1][1]
+    assert one[("GCFF", "—", "DS_utils")] == per_T[("GCFF", "—", "DS_utils")]

@@ -122,19 +122,29 @@ def dante_runs(out: Path, entry, quick: bool = False, seed: int = 0, workers: in
     return entries
 
 
-def _fold_means(r, name, prefix, dataset):
-    """Per-fold test F1 (T=2/3, T=1) of ``name`` under a protocol, or None if missing."""
+def _fold_means(r, name, prefix, dataset, one_output: bool = False):
+    """Per-fold test F1 (T=2/3, T=1) of ``name`` under a protocol, or None if missing.
+
+    ``one_output``: both T scored on the one detection tuned for T=1 (``NAME-T1``), as
+    DANTE's authors score theirs; otherwise each T on the detection tuned for it."""
     try:
+        if one_output and r.find(name, f"{prefix}-fold1", "test", dataset)["method"] != "gcff":
+            name += "-T1"
+            return [tuple(r.find(name, f"{prefix}-fold{k}", "test", dataset)[T]["f1"] for T in ("T=2/3", "T=1"))
+                    for k in range(1, 6)]
         return [(r.f1(name, "2/3", f"{prefix}-fold{k}", "test", dataset),
                  r.f1(name, "1", f"{prefix}-fold{k}", "test", dataset)) for k in range(1, 6)]
     except KeyError:
         return None
 
 
-def fold_rows(results) -> list:
+def fold_rows(results, one_output: bool = False) -> list:
     """The rows of the five-fold comparison: (label, protocol, file, [(F1 2/3, F1 1)] * 5).
 
-    The first row is DANTE's authors' saved results (quoted, not run here)."""
+    The first row is DANTE's authors' saved results (quoted, not run here). Each of them
+    is one detection per fold, the epoch kept by validation F1 at T=1, scored at both T
+    (their ``results.txt``). ``one_output=True`` scores every learned row that way too:
+    both T on the detection tuned for T=1; by default each T has its own cut."""
     from ..results import Results
 
     r = results if isinstance(results, Results) else Results(results["experiments"])
@@ -146,7 +156,7 @@ def fold_rows(results) -> list:
             for ds, flabel in FILES:
                 if name == "gcff" and prefix != "cv5":
                     continue  # GCFF learns nothing: one row per file
-                v = _fold_means(r, name, prefix, ds)
+                v = _fold_means(r, name, prefix, ds, one_output)
                 if v is not None:
                     rows.append((label, "—" if name == "gcff" else PROTOCOL_SHORT[prefix], flabel, v))
     return rows
@@ -171,4 +181,18 @@ def dante_markdown(ex) -> list:
         cells = " | ".join(f"{a:.3f} / {b:.3f}" for a, b in v)
         lines.append(f"| {label} | {protocol} | {file} | {cells} | **{m[0]:.3f} / {m[1]:.3f}** |")
     lines += ["", f"DANTE's authors' mean is {DANTE_MEAN[0]:.3f} / {DANTE_MEAN[1]:.3f}.", ""]
+    lines += ["### One detection per fold, as DANTE's authors score", "",
+              "DANTE's authors' saved results score one detection per fold (the epoch kept by "
+              "validation F1 at T=1) at both T. Here every learned row is scored the same way: both T "
+              "on its detection tuned for T=1 (its `-T1` prediction file), under DANTE's protocol. "
+              "GCFF has one detection already.", "",
+              "| method | file | " + " | ".join(f"fold {k}" for k in range(1, 6)) + " | mean |",
+              "|---|---|" + "---|" * 6]
+    for label, protocol, file, v in fold_rows({"experiments": ex}, one_output=True):
+        if protocol == "ours":
+            continue
+        m = (sum(a for a, _ in v) / 5, sum(b for _, b in v) / 5)
+        cells = " | ".join(f"{a:.3f} / {b:.3f}" for a, b in v)
+        lines.append(f"| {label} | {file} | {cells} | **{m[0]:.3f} / {m[1]:.3f}** |")
+    lines.append("")
     return lines
