@@ -143,7 +143,7 @@ def fold_rows(results, one_output: bool = False) -> list:
 
     The first row is DANTE's authors' saved results (quoted, not run here). Each of them
     is one detection per fold, the epoch kept by validation F1 at T=1, scored at both T
-    (their ``results.txt``). ``one_output=True`` scores every learned row that way too:
+    (as their saved results files record it). ``one_output=True`` scores every learned row that way too:
     both T on the detection tuned for T=1; by default each T has its own cut."""
     from ..results import Results
 
@@ -162,6 +162,12 @@ def fold_rows(results, one_output: bool = False) -> list:
     return rows
 
 
+def _cells(per_fold) -> str:
+    """A table row's fold cells and its bold mean, F1 T=2/3 / T=1."""
+    m = (sum(a for a, _ in per_fold) / 5, sum(b for _, b in per_fold) / 5)
+    return " | ".join(f"{a:.3f} / {b:.3f}" for a, b in per_fold) + f" | **{m[0]:.3f} / {m[1]:.3f}**"
+
+
 def dante_markdown(ex) -> list:
     """The report's section: every row of :func:`fold_rows`, fold by fold and the mean."""
     rows = fold_rows({"experiments": ex})
@@ -177,9 +183,7 @@ def dante_markdown(ex) -> list:
              "| method | protocol | file | " + " | ".join(f"fold {k}" for k in range(1, 6)) + " | mean |",
              "|---|---|---|" + "---|" * 6]
     for label, protocol, file, v in rows:
-        m = (sum(a for a, _ in v) / 5, sum(b for _, b in v) / 5)
-        cells = " | ".join(f"{a:.3f} / {b:.3f}" for a, b in v)
-        lines.append(f"| {label} | {protocol} | {file} | {cells} | **{m[0]:.3f} / {m[1]:.3f}** |")
+        lines.append(f"| {label} | {protocol} | {file} | {_cells(v)} |")
     lines += ["", f"DANTE's authors' mean is {DANTE_MEAN[0]:.3f} / {DANTE_MEAN[1]:.3f}.", ""]
     lines += ["### One detection per fold, as DANTE's authors score", "",
               "DANTE's authors' saved results score one detection per fold (the epoch kept by "
@@ -189,10 +193,7 @@ def dante_markdown(ex) -> list:
               "| method | file | " + " | ".join(f"fold {k}" for k in range(1, 6)) + " | mean |",
               "|---|---|" + "---|" * 6]
     for label, protocol, file, v in fold_rows({"experiments": ex}, one_output=True):
-        if protocol == "ours":
-            continue
-        m = (sum(a for a, _ in v) / 5, sum(b for _, b in v) / 5)
-        cells = " | ".join(f"{a:.3f} / {b:.3f}" for a, b in v)
-        lines.append(f"| {label} | {file} | {cells} | **{m[0]:.3f} / {m[1]:.3f}** |")
+        if protocol != "ours":
+            lines.append(f"| {label} | {file} | {_cells(v)} |")
     lines.append("")
     return lines
