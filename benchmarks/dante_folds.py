@@ -20,6 +20,12 @@ from every dataset, as the pair trees do, or does best on Cocktail Party alone. 
 ``--scenes N`` they also hold N synthetic scenes drawn as the put-forward model's are
 (``ospace_lib.beyond.scenes``, the same seed; N = 200 gives exactly its scenes).
 
+With several ``--seeds`` it also prints a model search as DANTE's authors ran one (they
+kept, for each fold, the best of many runs): for each fold the seed with the best
+validation F1 at T=1, scored on test with each T's own threshold and, as their saved
+results are scored, with the one detection tuned for T=1 at both T (``test_one_detection``
+in ``--out``); beside it the mean over every seed.
+
 Not part of the test suite (about a minute a fold on an idle two-core machine; 20 folds).
 
     python benchmarks/dante_folds.py [--out /tmp/dante_folds.json] [--data NAME ...] [--protocol P ...]
@@ -65,6 +71,7 @@ def run_fold(ds, protocol, k, seed, save=None, extra_train=()):
         det.save(save)
     truth = [f.groups for f in test]
     out = {T: score_both(truth, det.predict_frames(test, T=T))[f"T={T}"].f1 for T in ("2/3", "1")}
+    one = score_both(truth, det.predict_frames(test, T="1"))   # the one detection DANTE's authors score
     thr0 = D.DanteDetector._table(test, truth, det.frame_sets(test))
 
     def mse(frames):
@@ -73,11 +80,32 @@ def run_fold(ds, protocol, k, seed, save=None, extra_train=()):
         return float(np.mean((pr - y) ** 2))
 
     h = det.history
-    return {"fold": k, "seed": seed, "test": out, "test_threshold0": {T: thr0[T][0.0] for T in thr0},
+    return {"fold": k, "seed": seed, "test": out, "test_one_detection": {T: one[f"T={T}"].f1 for T in ("2/3", "1")},
+            "test_threshold0": {T: thr0[T][0.0] for T in thr0},
             "val_tuned": h["val_f1_tuned"], "thresholds": det.thresholds_, "epochs": h["epochs"],
             "best_epoch": h["best_epoch"], "seconds": round(sec, 1),
             "mse": {"train": mse(train), "val": mse(val), "test": mse(test)},
             "val_f1_1_per_epoch": h["val_f1_1"]}
+
+
+def search_summary(results, prefix, seeds, tag=""):
+    """Print a model search as DANTE's authors ran one: for each fold, the seed with the
+    best validation F1 at T=1, its test F1 with each T's own threshold and with the one
+    detection tuned for T=1 scored at both T; beside the mean over the seeds."""
+    from ospace_lib.reference import DANTE_MEAN
+
+    runs = [{r["fold"]: r for r in results.get(f"{prefix} seed{s}{tag}", [])} for s in seeds]
+    if any(sorted(r) != [1, 2, 3, 4, 5] or any("test_one_detection" not in x for x in r.values()) for r in runs):
+        return
+    TS = ("2/3", "1")
+    best = [max((r[k] for r in runs), key=lambda x: (x["val_tuned"]["1"], -x["seed"])) for k in range(1, 6)]
+    mean = lambda rows, field: [sum(x[field][T] for x in rows) / len(rows) for T in TS]  # noqa: E731
+    every = [x for r in runs for x in r.values()]
+    print(f"{prefix}{tag}, seeds {' '.join(map(str, seeds))}:")
+    for label, rows in (("every seed, mean", every), ("the best seed of each fold by validation F1 at T=1", best)):
+        a, b = mean(rows, "test"), mean(rows, "test_one_detection")
+        print(f"  {label}: each T its own threshold {a[0]:.3f} / {a[1]:.3f}; one detection {b[0]:.3f} / {b[1]:.3f}")
+    print(f"  seeds kept: {[x['seed'] for x in best]}; authors {DANTE_MEAN[0]:.3f} / {DANTE_MEAN[1]:.3f}", flush=True)
 
 
 def main():
@@ -131,6 +159,8 @@ def main():
                     m = [sum(r["test"][T] for r in done) / 5 for T in ("2/3", "1")]
                     print(f"{key} mean: {m[0]:.3f} / {m[1]:.3f} (authors {DANTE_MEAN[0]:.3f} / {DANTE_MEAN[1]:.3f})",
                           flush=True)
+            if len(args.seeds) > 1:
+                search_summary(results, f"{name} {protocol}", args.seeds, tag)
     print(f"wrote {args.out}")
     return 0
 
