@@ -26,11 +26,15 @@ validation F1 at T=1, scored on test with each T's own threshold and, as their s
 results are scored, with the one detection tuned for T=1 at both T (``test_one_detection``
 in ``--out``); beside it the mean over every seed.
 
+With ``--authors-architectures`` each fold trains the network DANTE's authors kept for
+that fold (:data:`AUTHORS_ARCHITECTURES`) instead of fold 1's, with our training (learning
+rate, epochs) as it is; the widest take up to five minutes a fold.
+
 Not part of the test suite (about a minute a fold on an idle two-core machine; 20 folds).
 
     python benchmarks/dante_folds.py [--out /tmp/dante_folds.json] [--data NAME ...] [--protocol P ...]
         [--seeds 0 1 2] [--folds 1 2 3 4 5] [--save-dir DIR]
-        [--with-others K] [--scenes N]
+        [--with-others K] [--scenes N] [--authors-architectures]
 
 Results already in ``--out`` are kept (a rerun only trains the folds that are missing).
 """
@@ -40,6 +44,21 @@ import json
 import os
 import sys
 import time
+
+
+#: The network DANTE's authors kept for each Cocktail Party fold (their saved
+#: architecture notes, fold 1 to 5): dyad ("individual") and context ("global") widths,
+#: dense widths, L2 ("reg") and dropout. Fold 1's is our default.
+AUTHORS_ARCHITECTURES = (
+    dict(dyad_filters=(16, 64), context_filters=(64, 128), dense_units=(512, 256), l2=1e-7, dropout=0.13),
+    dict(dyad_filters=(16,), context_filters=(32, 256), dense_units=(512, 128, 64), l2=7.943282347242822e-05,
+         dropout=0.07),
+    dict(dyad_filters=(16, 64), context_filters=(32, 256, 1024), dense_units=(1024, 256), l2=5.011872336272725e-06,
+         dropout=0.13),
+    dict(dyad_filters=(32,), context_filters=(16, 128, 512), dense_units=(1024, 256, 256), l2=7.943282347242822e-05,
+         dropout=0.15),
+    dict(dyad_filters=(32, 32), context_filters=(16, 256), dense_units=(1024, 256), l2=1e-7, dropout=0.13),
+)
 
 
 def other_training_frames(salsa_every: int) -> list:
@@ -55,7 +74,7 @@ def other_training_frames(salsa_every: int) -> list:
     return out
 
 
-def run_fold(ds, protocol, k, seed, save=None, extra_train=()):
+def run_fold(ds, protocol, k, seed, save=None, extra_train=(), arch=None):
     import numpy as np
 
     from ospace_lib.baselines import dante as D
@@ -65,7 +84,7 @@ def run_fold(ds, protocol, k, seed, save=None, extra_train=()):
     p = split_parts(len(ds), f"{protocol}-fold{k}")
     train, val, test = (part_frames(ds, p[x]) for x in ("train", "val", "test"))
     t = time.perf_counter()
-    det = D.DanteDetector(seed=seed).fit(list(train) + list(extra_train), val)
+    det = D.DanteDetector(seed=seed, **(arch or {})).fit(list(train) + list(extra_train), val)
     sec = time.perf_counter() - t
     if save:
         det.save(save)
@@ -123,6 +142,8 @@ def main():
                     help="also train on the other datasets, SALSA thinned K more times (0: Cocktail Party alone)")
     ap.add_argument("--scenes", type=int, default=0, metavar="N",
                     help="also train on N synthetic scenes (0: none)")
+    ap.add_argument("--authors-architectures", action="store_true",
+                    help="each fold trains the network DANTE's authors kept for it (default: fold 1's for all)")
     args = ap.parse_args()
     if args.with_others < 0 or args.scenes < 0:
         ap.error("--with-others and --scenes must be 0 or more")
@@ -131,7 +152,7 @@ def main():
     extra = (other_training_frames(args.with_others) if args.with_others else []) + (
         B._scenes(args.scenes) if args.scenes else [])
     tag = (f" +others/{args.with_others}" if args.with_others else "") + (
-        f" +scenes/{args.scenes}" if args.scenes else "")
+        f" +scenes/{args.scenes}" if args.scenes else "") + (" +authors-arch" if args.authors_architectures else "")
     results = json.load(open(args.out)) if os.path.exists(args.out) else {}
     for name in args.data:
         ds = load_dataset(name)
@@ -146,7 +167,8 @@ def main():
                     if args.save_dir:
                         os.makedirs(args.save_dir, exist_ok=True)
                         save = os.path.join(args.save_dir, f"{name.replace('/', '_')}_{protocol}_seed{seed}{tag.replace(' +', '_').replace('/', '')}_fold{k}.npz")
-                    rows[k] = run_fold(ds, protocol, k, seed, save, extra)
+                    arch = AUTHORS_ARCHITECTURES[k - 1] if args.authors_architectures else None
+                    rows[k] = run_fold(ds, protocol, k, seed, save, extra, arch)
                     r = rows[k]
                     print(f"{key} fold {k}: test {r['test']['2/3']:.3f} / {r['test']['1']:.3f} (authors "
                           f"{DANTE_FOLDS[k - 1][0]:.3f} / {DANTE_FOLDS[k - 1][1]:.3f}), val {r['val_tuned']['2/3']:.3f} / "
@@ -157,8 +179,10 @@ def main():
                 done = [rows[f] for f in sorted(rows)]
                 if len(done) == 5:
                     m = [sum(r["test"][T] for r in done) / 5 for T in ("2/3", "1")]
-                    print(f"{key} mean: {m[0]:.3f} / {m[1]:.3f} (authors {DANTE_MEAN[0]:.3f} / {DANTE_MEAN[1]:.3f})",
-                          flush=True)
+                    one = [sum(r["test_one_detection"][T] for r in done) / 5 for T in ("2/3", "1")] \
+                        if all("test_one_detection" in r for r in done) else None
+                    print(f"{key} mean: {m[0]:.3f} / {m[1]:.3f} (authors {DANTE_MEAN[0]:.3f} / {DANTE_MEAN[1]:.3f})"
+                          + (f"; one detection {one[0]:.3f} / {one[1]:.3f}" if one else ""), flush=True)
             if len(args.seeds) > 1:
                 search_summary(results, f"{name} {protocol}", args.seeds, tag)
     print(f"wrote {args.out}")
