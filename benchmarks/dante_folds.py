@@ -30,11 +30,15 @@ With ``--authors-architectures`` each fold trains the network DANTE's authors ke
 that fold (:data:`AUTHORS_ARCHITECTURES`) instead of fold 1's, with our training (learning
 rate, epochs) as it is; the widest take up to five minutes a fold.
 
+``--lr``, ``--max-epochs`` and ``--patience`` change the training (the reference's own:
+``--lr 1e-4 --max-epochs 600``; with ``--patience 100`` a fold takes three to six minutes).
+
 Not part of the test suite (about a minute a fold on an idle two-core machine; 20 folds).
 
     python benchmarks/dante_folds.py [--out /tmp/dante_folds.json] [--data NAME ...] [--protocol P ...]
         [--seeds 0 1 2] [--folds 1 2 3 4 5] [--save-dir DIR]
         [--with-others K] [--scenes N] [--authors-architectures]
+        [--lr LR] [--max-epochs N] [--patience N]
 
 Results already in ``--out`` are kept (a rerun only trains the folds that are missing).
 """
@@ -144,6 +148,9 @@ def main():
                     help="also train on N synthetic scenes (0: none)")
     ap.add_argument("--authors-architectures", action="store_true",
                     help="each fold trains the network DANTE's authors kept for it (default: fold 1's for all)")
+    ap.add_argument("--lr", type=float, default=None, help="Adam's learning rate (default: DanteDetector's)")
+    ap.add_argument("--max-epochs", type=int, default=None, help="default: DanteDetector's")
+    ap.add_argument("--patience", type=int, default=None, help="default: DanteDetector's")
     args = ap.parse_args()
     if args.with_others < 0 or args.scenes < 0:
         ap.error("--with-others and --scenes must be 0 or more")
@@ -153,6 +160,9 @@ def main():
         B._scenes(args.scenes) if args.scenes else [])
     tag = (f" +others/{args.with_others}" if args.with_others else "") + (
         f" +scenes/{args.scenes}" if args.scenes else "") + (" +authors-arch" if args.authors_architectures else "")
+    training = {k: v for k, v in (("lr", args.lr), ("max_epochs", args.max_epochs), ("patience", args.patience))
+                if v is not None}
+    tag += "".join(f" {k}={v:g}" for k, v in training.items())
     results = json.load(open(args.out)) if os.path.exists(args.out) else {}
     for name in args.data:
         ds = load_dataset(name)
@@ -166,9 +176,9 @@ def main():
                     save = None
                     if args.save_dir:
                         os.makedirs(args.save_dir, exist_ok=True)
-                        save = os.path.join(args.save_dir, f"{name.replace('/', '_')}_{protocol}_seed{seed}{tag.replace(' +', '_').replace('/', '')}_fold{k}.npz")
-                    arch = AUTHORS_ARCHITECTURES[k - 1] if args.authors_architectures else None
-                    rows[k] = run_fold(ds, protocol, k, seed, save, extra, arch)
+                        save = os.path.join(args.save_dir, f"{name.replace('/', '_')}_{protocol}_seed{seed}{tag.replace(' +', '_').replace(' ', '_').replace('/', '')}_fold{k}.npz")
+                    arch = dict(AUTHORS_ARCHITECTURES[k - 1]) if args.authors_architectures else {}
+                    rows[k] = run_fold(ds, protocol, k, seed, save, extra, {**arch, **training})
                     r = rows[k]
                     print(f"{key} fold {k}: test {r['test']['2/3']:.3f} / {r['test']['1']:.3f} (authors "
                           f"{DANTE_FOLDS[k - 1][0]:.3f} / {DANTE_FOLDS[k - 1][1]:.3f}), val {r['val_tuned']['2/3']:.3f} / "
