@@ -78,7 +78,7 @@ def other_training_frames(salsa_every: int) -> list:
     return out
 
 
-def run_fold(ds, protocol, k, seed, save=None, extra_train=(), arch=None):
+def run_fold(ds, protocol, k, seed, save=None, extra_train=(), detector_kw=None):
     import numpy as np
 
     from ospace_lib.baselines import dante as D
@@ -88,13 +88,14 @@ def run_fold(ds, protocol, k, seed, save=None, extra_train=(), arch=None):
     p = split_parts(len(ds), f"{protocol}-fold{k}")
     train, val, test = (part_frames(ds, p[x]) for x in ("train", "val", "test"))
     t = time.perf_counter()
-    det = D.DanteDetector(seed=seed, **(arch or {})).fit(list(train) + list(extra_train), val)
+    det = D.DanteDetector(seed=seed, **(detector_kw or {})).fit(list(train) + list(extra_train), val)
     sec = time.perf_counter() - t
     if save:
         det.save(save)
     truth = [f.groups for f in test]
-    out = {T: score_both(truth, det.predict_frames(test, T=T))[f"T={T}"].f1 for T in ("2/3", "1")}
-    one = score_both(truth, det.predict_frames(test, T="1"))   # the one detection DANTE's authors score
+    found = {T: det.predict_frames(test, T=T) for T in ("2/3", "1")}
+    out = {T: score_both(truth, found[T])[f"T={T}"].f1 for T in found}
+    one = score_both(truth, found["1"])   # the one detection DANTE's authors score, at both T
     thr0 = D.DanteDetector._table(test, truth, det.frame_sets(test))
 
     def mse(frames):
