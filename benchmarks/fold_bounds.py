@@ -11,7 +11,10 @@ frame left as it is, three cuts are scored (F1 at T=2/3 and T=1, means over the 
   test block itself, what a perfect per-room (here: per-block) calibration could reach;
 * **one cut a frame, in hindsight**: for every frame the cut of the grid that scores
   best on that frame, an upper bound of any rule that picks a cut per frame from the
-  same trees.
+  same trees;
+* **one cut for both T, in hindsight**: the single cut of each block with the best
+  summed F1 of the two T, scored at both: the bound for one detection a block, as DANTE's
+  authors score (the report's one-detection table).
 
 The gap between the first two says how much a better global calibration could give; the
 gap to the third, how much lies in per-frame decisions.
@@ -65,7 +68,7 @@ def main():
     cuts = AffinityDetector.CUTS
     rows = []
     print(f"{args.file}, {args.protocol}")
-    print(f"{'fold':>5}{'model':>16}{'one cut a block':>18}{'one cut a frame':>18}")
+    print(f"{'fold':>5}{'model':>16}{'one cut a block':>18}{'one cut a frame':>18}{'one cut, both T':>18}")
     for k in range(1, 6):
         split = f"{args.protocol}-fold{k}"
         det = AffinityDetector(seed=0).fit(*_pair_training(data, cp_split=split), cache=cache)
@@ -74,10 +77,13 @@ def main():
         probs = det.frame_probabilities(test, cache)
         cand = sweep_cuts(test, probs, cuts)   # {cut: each frame's groups}, linkage run once a frame
         row = {"fold": k}
+        scores = {c: score_both(truth, cand[c]) for c in cuts}
+        both = max(cuts, key=lambda c: (scores[c]["T=2/3"].f1 + scores[c]["T=1"].f1, -abs(c - 0.5)))
+        row["both_T"] = {"cut": float(both), "2/3": scores[both]["T=2/3"].f1, "1": scores[both]["T=1"].f1}
         for T in ("2/3", "1"):
             key = f"T={T}"
             model = score_both(truth, det.predict_frames(test, T=T, probabilities=probs))[key].f1
-            block = {c: score_both(truth, cand[c])[key].f1 for c in cuts}
+            block = {c: scores[c][key].f1 for c in cuts}
             best = max(block.values())
             frame = []
             for q, f in enumerate(test):
@@ -85,11 +91,13 @@ def main():
             row[T] = {"model": model, "cut": det.thresholds_[T], "block_best": best,
                       "block_cut": float(max(block, key=block.get)), "frame_best": score_both(truth, frame)[key].f1}
         rows.append(row)
-        print(f"{k:>5}" + "".join(f"{row['2/3'][m]:>10.3f} / {row['1'][m]:.3f}" for m in ("model", "block_best", "frame_best")),
-              flush=True)
+        print(f"{k:>5}" + "".join(f"{row['2/3'][m]:>10.3f} / {row['1'][m]:.3f}" for m in ("model", "block_best", "frame_best"))
+              + f"{row['both_T']['2/3']:>10.3f} / {row['both_T']['1']:.3f}", flush=True)
     mean = {T: {m: float(np.mean([r[T][m] for r in rows])) for m in ("model", "block_best", "frame_best")}
             for T in ("2/3", "1")}
-    print(f"{'mean':>5}" + "".join(f"{mean['2/3'][m]:>10.3f} / {mean['1'][m]:.3f}" for m in ("model", "block_best", "frame_best")))
+    mean["both_T"] = {T: float(np.mean([r["both_T"][T] for r in rows])) for T in ("2/3", "1")}
+    print(f"{'mean':>5}" + "".join(f"{mean['2/3'][m]:>10.3f} / {mean['1'][m]:.3f}" for m in ("model", "block_best", "frame_best"))
+          + f"{mean['both_T']['2/3']:>10.3f} / {mean['both_T']['1']:.3f}")
     rules = None if args.no_rules else cut_rules(data, cache)
     if args.json:
         Path(args.json).write_text(json.dumps({"file": args.file, "protocol": args.protocol, "folds": rows,
