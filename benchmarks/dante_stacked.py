@@ -42,11 +42,6 @@ import numpy as np  # noqa: E402
 FILE = "dsutils/CocktailParty"
 
 
-def _training_rows(part, n: int) -> list:
-    """Frame indices of a part (a slice or a list of slices) of ``n`` frames."""
-    return [i for sl in (part if isinstance(part, list) else [part]) for i in range(n)[sl]]
-
-
 def dante_affinities(k: int, held: int | None) -> dict:
     """Train DANTE on fold ``k``'s training frames (all of them, or without half ``held``)
     and return ``{(dataset, frame index): affinities in triu order}``: for ``held=None``
@@ -61,7 +56,7 @@ def dante_affinities(k: int, held: int | None) -> dict:
     t = time.time()
     ds = load_dataset(FILE)
     p = split_parts(len(ds), f"cv5-dante-fold{k}")
-    rows = _training_rows(p["train"], len(ds))
+    rows = part_frames(range(len(ds)), p["train"])   # the training frames' indices
     first = {i: r < len(rows) // 2 for r, i in enumerate(rows)}
     fit_on = rows if held is None else [i for i in rows if first[i] != (held == 0)]
     det = DanteDetector(seed=0).fit([ds.frames[i] for i in fit_on], part_frames(ds, p["val"]))

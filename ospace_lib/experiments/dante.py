@@ -127,13 +127,11 @@ def _fold_means(r, name, prefix, dataset, one_output: bool = False):
 
     ``one_output``: both T scored on the one detection tuned for T=1 (``NAME-T1``), as
     DANTE's authors score theirs; otherwise each T on the detection tuned for it."""
+    splits = [f"{prefix}-fold{k}" for k in range(1, 6)]
     try:
-        if one_output and r.find(name, f"{prefix}-fold1", "test", dataset)["method"] != "gcff":
-            name += "-T1"
-            return [tuple(r.find(name, f"{prefix}-fold{k}", "test", dataset)[T]["f1"] for T in ("T=2/3", "T=1"))
-                    for k in range(1, 6)]
-        return [(r.f1(name, "2/3", f"{prefix}-fold{k}", "test", dataset),
-                 r.f1(name, "1", f"{prefix}-fold{k}", "test", dataset)) for k in range(1, 6)]
+        if one_output:
+            return [tuple(r.find(name + "-T1", s, "test", dataset)[T]["f1"] for T in ("T=2/3", "T=1")) for s in splits]
+        return [(r.f1(name, "2/3", s, "test", dataset), r.f1(name, "1", s, "test", dataset)) for s in splits]
     except KeyError:
         return None
 
@@ -156,7 +154,7 @@ def fold_rows(results, one_output: bool = False) -> list:
             for ds, flabel in FILES:
                 if name == "gcff" and prefix != "cv5":
                     continue  # GCFF learns nothing: one row per file
-                v = _fold_means(r, name, prefix, ds, one_output)
+                v = _fold_means(r, name, prefix, ds, one_output and name != "gcff")  # GCFF has one already
                 if v is not None:
                     rows.append((label, "—" if name == "gcff" else PROTOCOL_SHORT[prefix], flabel, v))
     return rows
