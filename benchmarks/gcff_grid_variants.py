@@ -1,11 +1,12 @@
 """The pair model's GCFF grid: which settings' co-memberships are worth their time.
 
-Most of the pair detector's time in a crowd is GCFF run at the nine settings of
-:data:`~ospace_lib.beyond.affinity.GCFF_GRID` (strides 0.5 / 0.7 / 0.9 m, label costs
-1 / 3 / 6 m²), and the 6 m² settings cost most: they join a dense crowd into one large
-neighbourhood. This trains the put-forward recipe (every dataset's training frames and
-the synthetic scenes) with smaller grids and scores each the way the model is chosen,
-never on test frames:
+Most of the pair detector's time in a crowd is GCFF run at the settings of
+:data:`~ospace_lib.beyond.affinity.GCFF_GRID` (now six: strides 0.5 / 0.7 / 0.9 m, label
+costs 1 / 3 m²; ``no6`` below). The earlier grid had nine, with 6 m² costs too, and
+those cost most: they join a dense crowd into one large neighbourhood. ``wide8`` adds
+strides of 1.1 m, for o-spaces wider than the 0.9 m stride reaches. This trains the
+put-forward recipe (every dataset's training frames and the synthetic scenes) with each
+grid and scores each the way the model is chosen, never on test frames:
 
 * ``lodo``: leave one dataset out, zero-shot F1 on every frame of the room left out,
   mean of the four datasets (Coffee Break's two sequences left out together);
@@ -35,10 +36,11 @@ if str(ROOT) not in sys.path:
 
 STRIDES = (0.5, 0.7, 0.9)
 VARIANTS = {
-    "all9": tuple((s, m) for s in STRIDES for m in (1.0, 3.0, 6.0)),   # the committed grid
-    "no6": tuple((s, m) for s in STRIDES for m in (1.0, 3.0)),          # without the 6 m² settings
+    "all9": tuple((s, m) for s in STRIDES for m in (1.0, 3.0, 6.0)),   # the earlier grid
+    "no6": tuple((s, m) for s in STRIDES for m in (1.0, 3.0)),          # the committed grid: no 6 m² settings
     "mdl123": tuple((s, m) for s in STRIDES for m in (1.0, 2.0, 3.0)),  # nine settings, smaller costs
     "mdl3": tuple((s, 3.0) for s in STRIDES),                           # Cocktail Party's cost alone
+    "wide8": tuple((s, m) for s in STRIDES + (1.1,) for m in (1.0, 3.0)),  # the committed grid + 1.1 m strides
 }
 
 
