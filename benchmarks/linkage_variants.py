@@ -28,10 +28,8 @@ ties otherwise than the library's, so its row may differ from the report's by a 
 Not a test: about five minutes on the 2-core CPU (five trainings).
 """
 
-import argparse
 import json
 import sys
-import warnings
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,6 +37,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
+from _folds import fold_arguments, fold_data  # noqa: E402
 
 CUTS = np.round(np.arange(0.05, 0.951, 0.025), 3)
 LINKAGES = ("average", "single", "complete", "weighted", "power 0.5", "power 2", "power 4")
@@ -68,19 +67,12 @@ def groups(frames, probs, method: str, cut: float) -> list:
 
 def main():
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
-    from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments import beyond as B
     from ospace_lib.experiments.splits import part_frames, split_parts
     from ospace_lib.metrics import score_both
 
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--file", default=B.DSUTILS_CP)
-    ap.add_argument("--json", default=None)
-    args = ap.parse_args()
-    warnings.filterwarnings("ignore", category=UserWarning)
-    data = {n: load_dataset(n) for n in B.ALL_DATASETS}
-    ds = load_dataset(args.file)
-    with_file = dict(data, CocktailParty=ds)
+    args = fold_arguments(B.DSUTILS_CP)
+    data, ds, with_file = fold_data(args.file)
     cache = FeatureCache()
 
     def f1(frames, found):
