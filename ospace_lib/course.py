@@ -239,7 +239,8 @@ def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
     report = (root / "reports" / "results.md").read_text()
     caption = {"multigroup_share.png": "The share of multi-group frames of Cocktail Party over time, and the split.",
                "test_frames.png": "Test frames of the paper's model: the two best and the two worst (truth above).",
-               "fold_f1.png": "Test F1 of each model on the five sequential folds.",
+               "fold_f1.png": ("Test F1 on the five sequential folds: our protocol on the GCFF .mat file, and "
+                               "DANTE's protocol on the DS_utils file beside its authors' saved results."),
                "newroom.png": "A new room: F1 against the number of labelled frames, beside GCFF.",
                "robustness.png": "F1 against position noise, orientation noise and people dropped."}
     figs = ["", "## Figures", ""]

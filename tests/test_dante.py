@@ -440,3 +440,20 @@ def test_the_committed_report_scores_the_t1_detection_at_both_T():
         assert (a, b) == (e["T=2/3"]["f1"], e["T=1"]["f1"])
         assert b == per_T[key][k - 1][1]
     assert one[("GCFF", "—", "DS_utils")] == per_T[("GCFF", "—", "DS_utils")]
+
+
+def test_the_fold_figure_sets_each_file_apart(tmp_path):
+    """The fold figure has a row of panels a protocol and file, and the authors' saved
+    results (DS_utils file) stand only beside the rows run on that file; without runs it
+    writes nothing."""
+    from ospace_lib.experiments.figures import _folds
+    from ospace_lib.results import load_results
+
+    results = {"experiments": load_results().experiments}
+    panels = _folds(tmp_path / "fold_f1.png", results)
+    assert (tmp_path / "fold_f1.png").stat().st_size > 0
+    mat, text = panels["our protocol, GCFF .mat file"], panels["DANTE's protocol, DS_utils file"]
+    authors = "DANTE (its authors' saved results)"
+    assert authors in text and authors not in mat
+    assert {"GCFF", "DANTE (ours)", "pair model (put forward)"} <= set(mat) & set(text)
+    assert _folds(tmp_path / "none.png", {"experiments": []}) is None and not (tmp_path / "none.png").exists()

@@ -64,45 +64,41 @@ def _test_frames(path, det, hms):
 
 
 def _folds(path, results):
+    """Test F1 of each fold, one row of panels a protocol and file: ours on the GCFF
+    ``.mat`` (every detector run on it), and DANTE's on the DS_utils file beside its authors'
+    saved results (quoted, not run here). The two files' orientations differ, so bars are
+    compared within a row only. Returns ``{panel title: the labels of its bars}``, or None
+    (nothing written) when a row would hold fewer than two detectors."""
     import matplotlib.pyplot as plt
 
-    from ..reference import DANTE_FOLDS
-    from ..results import Results
+    from .dante import fold_rows
 
-    r = Results(results["experiments"])
-    ex = r.experiments
-
-    def f1(name, k, T):
-        # the NAME / NAME-T1 rule is Results.f1's
-        try:
-            return r.f1(name, T, split=f"cv5-fold{k}", part="test")
-        except KeyError:
-            return None
-
-    series = [("paper model", "paper-unweighted"), ("GCFF", "gcff"), ("DANTE (ours)", "dante")]
-    series += [(n, n) for n in sorted({e["name"] for e in ex if e["name"].startswith("beyond-")
-                                       and not e["name"].endswith("-T1")})]
-    series = [s for s in series if f1(s[1], 1, "T=2/3") is not None and f1(s[1], 1, "T=1") is not None]
-    if not series:
-        return
-    # DANTE's authors' saved results (DS_utils file, their protocol): quoted, not run here
-    series.append(("DANTE (authors' saved results)", None))
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.2), sharey=True)
-    w = 0.8 / len(series)
-    for ax, T in zip(axes, ("T=2/3", "T=1")):
-        for j, (label, name) in enumerate(series):
-            if name is None:
-                vals = [f[0 if T == "T=2/3" else 1] for f in DANTE_FOLDS]
-            else:
-                vals = [f1(name, k, T) for k in range(1, 6)]
-            ax.bar(np.arange(1, 6) + (j - (len(series) - 1) / 2) * w, vals, w, label=label)
-        ax.set_title(f"test F1 per fold, {T}")
-        ax.set_xlabel("fold")
-        ax.set_ylim(0, 1)
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
+    rows = fold_rows(results)
+    panels = [("our protocol, GCFF .mat file", ("ours", "—"), "GCFF .mat"),
+              ("DANTE's protocol, DS_utils file", ("DANTE's", "—"), "DS_utils")]
+    series = [[(label, per_fold) for label, protocol, file, per_fold in rows if protocol in prot and file == fl]
+              for _, prot, fl in panels]
+    if not all(len(s) > 1 for s in series):
+        return None
+    labels = list(dict.fromkeys(label for s in series for label, _ in s))
+    colour = {label: f"C{i}" for i, label in enumerate(labels)}
+    fig, axes = plt.subplots(2, 2, figsize=(12, 5.6), sharey=True)
+    for (title, _, _), bars, ax_row in zip(panels, series, axes):
+        w = 0.8 / len(bars)
+        for t, (ax, T) in enumerate(zip(ax_row, ("T=2/3", "T=1"))):
+            for j, (label, per_fold) in enumerate(bars):
+                ax.bar(np.arange(1, 6) + (j - (len(bars) - 1) / 2) * w, [f[t] for f in per_fold], w,
+                       label=label, color=colour[label])
+            ax.set_title(f"{title}: test F1, {T}", fontsize=10)
+            ax.set_xlabel("fold")
+            ax.set_ylim(0, 1)
+    handles = {h.get_label(): h for ax in axes[:, 0] for h in ax.get_legend_handles_labels()[0]}
+    fig.legend([handles[label] for label in labels], labels, loc="center left", bbox_to_anchor=(0.8, 0.5),
+               fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0, 0.8, 1))
     fig.savefig(path, dpi=100)
     plt.close(fig)
+    return {title: [label for label, _ in bars] for (title, _, _), bars in zip(panels, series)}
 
 
 def write_figures(results: dict, models: dict, folder: Path) -> list:
