@@ -16,8 +16,11 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    boosting 20 more trees (depth 2, shrinkage 0.1) on the room's labelled pairs, on top of
    the frozen model, the cut chosen on out-of-fold probabilities; and the co-membership of
    GCFF tuned on the same frames (one column a T) added to the calibration's GCFF columns;
-   and, for each T, GCFF tuned on the frames instead of the detector wherever it has the
-   higher leave-one-frame-out F1 on them.
+   for each T, GCFF tuned on the frames instead of the detector wherever it has the
+   higher leave-one-frame-out F1 on them; and the last two together (the tuned column in
+   the calibration, then the same choice against GCFF). With ``--validation``, the last
+   choice and ``adapt`` are also scored on frames the protocol never scores: adapted on
+   the first k = 5 or 10 frames, scored on frames 10 to 19.
 3. **Noise.** The put-forward detector on Cocktail Party's test frames perturbed by 0.2 m
    and 30 degrees (the report's five draws): as it is, with the label-free cut chosen
    from the validation frames perturbed the same way (unlabelled, not the scored frames),
@@ -44,9 +47,10 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    keeps what it has seen); beside the detector's own cut and ``calibrate`` on the
    whole sequence (which reads frames not yet seen).
 
-Not a test: about ten minutes on the 2-core CPU (three trainings).
+Not a test: on the 2-core CPU, sections 1 and 2 with ``--validation`` take about half an hour
+(three trainings, then the adaptations' leave-one-frame-out loops); the others a few minutes each.
 
-    python benchmarks/newroom_bounds.py [--sections 1,2,3,4,5] [--json out.json]
+    python benchmarks/newroom_bounds.py [--sections 1,2,3,4,5] [--validation] [--json out.json]
 """
 
 import argparse
@@ -176,9 +180,9 @@ def refit_trees(det, frames, test, cache, folds=5):
     return [f1s(test, g[T])[k] for k, T in enumerate(TS)]
 
 
-def tuned_gcff_column(det, frames, test, cache):
+def column_adapter(det, frames, cache):
     """``adapt`` with the co-membership of GCFF tuned on the frames (one column a T) among
-    the calibration's GCFF columns."""
+    the calibration's GCFF columns; returns ``predict(test) -> {T: groups}``."""
     from ospace_lib.baselines.gcff import GCFF
     from ospace_lib.beyond.adapt import ADAPT_RIDGES, apply_calibration, fit_rung
     from ospace_lib.reference import FIXED_GCFF
@@ -187,17 +191,20 @@ def tuned_gcff_column(det, frames, test, cache):
     frames = [f for f in frames if f.n_people >= 2]
     tuned = [GCFF(**FIXED_GCFF).tune(frames, T=T) for T in TS]
 
-    def column(fs):
+    def columns(fs):
+        """Each frame's GCFF columns: the detector's grid, then the tuned GCFF of each T."""
         out = []
         for f in fs:
+            X = det._features(f, cache)
             i, j = np.triu_indices(f.n_people, 1)
             labs = [g.partition(f.xy, f.yaw) for g in tuned]
-            out.append(np.column_stack([(lab[i] == lab[j]).astype(float) for lab in labs]))
+            out.append(np.hstack([X[:, X.shape[1] - n_gcff:],
+                                  np.column_stack([(lab[i] == lab[j]).astype(float) for lab in labs])]))
         return out
 
     feats = [det._features(f, cache) for f in frames]
     raw = det.frame_probabilities(frames, cache)
-    G = [np.hstack([X[:, -n_gcff:], e]) for X, e in zip(feats, column(frames))]
+    G = columns(frames)
     best = None
     for ridge in reversed(ADAPT_RIDGES):                     # ties to the stronger penalty, as adapt
         cal, _, cuts, table = fit_rung(frames, feats, raw, G, ridge, n_gcff, det.CUTS)
@@ -205,17 +212,31 @@ def tuned_gcff_column(det, frames, test, cache):
         if best is None or s > best[0]:
             best = (s, cal, cuts)
     _, cal, cuts = best
-    tf = [det._features(f, cache) for f in test]
-    tp = det.frame_probabilities(test, cache)
-    if cal is not None:
-        tp = [apply_calibration(cal, p, np.hstack([X[:, -n_gcff:], e])) for p, X, e in zip(tp, tf, column(test))]
-    g = _groups(test, tp, cuts)
+
+    def predict(test):
+        tp = det.frame_probabilities(test, cache)
+        if cal is not None:
+            tp = [apply_calibration(cal, p, g) if len(p) else p for p, g in zip(tp, columns(test))]
+        return _groups(test, tp, cuts)
+
+    return predict
+
+
+def plain_adapter(det, frames, cache):
+    """``det.adapt`` as committed; returns ``predict(test) -> {T: groups}``."""
+    a = det.adapt(frames, cache=cache)
+    return lambda test: {T: a.predict_frames(test, T=T) for T in TS}
+
+
+def tuned_gcff_column(det, frames, test, cache):
+    """F1 on ``test`` of :func:`column_adapter` fitted on ``frames``."""
+    g = column_adapter(det, frames, cache)(test)
     return [f1s(test, g[T])[k] for k, T in enumerate(TS)]
 
 
-def gcff_fallback(det, frames, test, cache):
-    """For each T, ``adapt`` or GCFF tuned on the frames, whichever has the higher
-    leave-one-frame-out F1 on the frames (ties to ``adapt``)."""
+def gcff_fallback(det, frames, test, cache, adapter=plain_adapter):
+    """For each T, the ``adapter``'s detection or GCFF tuned on the frames, whichever has the
+    higher leave-one-frame-out F1 on the frames (ties to the adapter)."""
     from ospace_lib.baselines.gcff import GCFF
     from ospace_lib.reference import FIXED_GCFF
 
@@ -225,15 +246,15 @@ def gcff_fallback(det, frames, test, cache):
     pg = {T: [None] * n for T in TS}
     for h in range(n):
         keep = [f for i, f in enumerate(frames) if i != h]
-        a = det.adapt(keep, cache=cache)
+        held = adapter(det, keep, cache)([frames[h]])
         for T in TS:
-            pa[T][h] = a.predict_frames([frames[h]], T=T)[0]
+            pa[T][h] = held[T][0]
             pg[T][h] = fixed.tune(keep, T=T).predict_frames([frames[h]])[0]
-    a = det.adapt(frames, cache=cache)
+    a = adapter(det, frames, cache)(test)
     out = []
     for k, T in enumerate(TS):
         use_gcff = f1s(frames, pg[T])[k] > f1s(frames, pa[T])[k]
-        g = fixed.tune(frames, T=T).predict_frames(test) if use_gcff else a.predict_frames(test, T=T)
+        g = fixed.tune(frames, T=T).predict_frames(test) if use_gcff else a[T]
         out.append(f1s(test, g)[k])
     return out
 
@@ -246,6 +267,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--sections", default="1,2,3,4,5")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--validation", action="store_true")
     args = ap.parse_args()
     sections = {int(x) for x in args.sections.split(",")}
     warnings.filterwarnings("ignore", category=RuntimeWarning)
@@ -262,7 +284,7 @@ def main():
     if sections & {1, 2}:
         hindsight_rows(data, lodo, cache, out, fmt)
     if 2 in sections:
-        variant_rows(data, lodo, cache, out, fmt)
+        variant_rows(data, lodo, cache, out, fmt, validation=args.validation)
     if 3 in sections:
         noise_rows(data, out, fmt)
     if 4 in sections:
@@ -297,7 +319,7 @@ def hindsight_rows(data, lodo, cache, out, fmt):
               f"{fmt(row['k=10 best cut'])} | {fmt(row['GCFF k=10'])} |", flush=True)
 
 
-def variant_rows(data, lodo, cache, out, fmt):
+def variant_rows(data, lodo, cache, out, fmt, validation=False):
     from ospace_lib.experiments.newroom import DATASETS, FIRST, KS
 
     print("\n## 2. Adaptations tried, mean over the four datasets (and the k=10 cells below GCFF k=10)\n")
@@ -306,7 +328,9 @@ def variant_rows(data, lodo, cache, out, fmt):
                "20 more trees": lambda d, fr, te: refit_trees(d, fr, te, cache),
                "tuned GCFF column": lambda d, fr, te: tuned_gcff_column(d, fr, te, cache),
                "GCFF tuned on the frames where it wins leave-one-frame-out": lambda d, fr, te: gcff_fallback(
-                   d, fr, te, cache)}
+                   d, fr, te, cache),
+               "tuned GCFF column, and GCFF where it wins leave-one-frame-out": lambda d, fr, te: gcff_fallback(
+                   d, fr, te, cache, adapter=column_adapter)}
     print("| adaptation | " + " | ".join(f"k={k}" for k in KS) + " | k=10 cells below GCFF k=10 |")
     print("|---|" + "---|" * len(KS) + "---|")
     for label, fn in methods.items():
@@ -317,6 +341,41 @@ def variant_rows(data, lodo, cache, out, fmt):
                  if cells[n][10][i] < out["hindsight"][n]["GCFF k=10"][i]]
         out["variants"][label] = {"cells": {n: {str(k): v for k, v in c.items()} for n, c in cells.items()},
                                   "means": dict(zip(map(str, KS), means)), "below_gcff_k10": below}
+        print(f"| {label} | " + " | ".join(fmt(m) for m in means) + f" | {', '.join(below) or 'none'} |", flush=True)
+    if validation:
+        validation_rows(data, lodo, cache, out, fmt, {k: methods[k] for k in VALIDATED})
+
+
+#: The adaptations :func:`validation_rows` scores on frames the protocol never scores.
+VALIDATED = ("adapt (as committed)", "tuned GCFF column, and GCFF where it wins leave-one-frame-out")
+#: Those frames: after the first 10 (the most any k here reads), before the protocol's first scored one.
+VALIDATION = slice(10, 20)
+
+
+def validation_rows(data, lodo, cache, out, fmt, methods):
+    """Adaptations on the first k = 5, 10 frames scored on :data:`VALIDATION` (frames the
+    new-room protocol never scores), beside GCFF tuned on the same k frames."""
+    from ospace_lib.baselines.gcff import GCFF
+    from ospace_lib.experiments.newroom import DATASETS
+    from ospace_lib.reference import FIXED_GCFF
+
+    ks = (5, 10)
+    print(f"\nThe same adaptations on frames {VALIDATION.start} to {VALIDATION.stop - 1} (never scored by the "
+          "protocol), mean over the four datasets:\n")
+    print("| adaptation | " + " | ".join(f"k={k}" for k in ks) + " | k=10 cells below GCFF k=10 |")
+    print("|---|" + "---|" * len(ks) + "---|")
+    gcff = {n: {k: [f1s(data[n].frames[VALIDATION], GCFF(**FIXED_GCFF).tune(data[n].frames[:k], T=T)
+                        .predict_frames(data[n].frames[VALIDATION]))[i] for i, T in enumerate(TS)] for k in ks}
+            for n in DATASETS}
+    rows = {label: {n: {k: fn(lodo[n], data[n].frames[:k], data[n].frames[VALIDATION]) for k in ks} for n in DATASETS}
+            for label, fn in methods.items()}
+    rows["GCFF tuned on the k frames"] = gcff
+    out["variants_validation"] = {}
+    for label, cells in rows.items():
+        means = [np.mean([cells[n][k] for n in DATASETS], axis=0).tolist() for k in ks]
+        below = [f"{n} T={T}" for n in DATASETS for i, T in enumerate(TS) if cells[n][10][i] < gcff[n][10][i]]
+        out["variants_validation"][label] = {"cells": {n: {str(k): v for k, v in c.items()} for n, c in cells.items()},
+                                             "means": dict(zip(map(str, ks), means))}
         print(f"| {label} | " + " | ".join(fmt(m) for m in means) + f" | {', '.join(below) or 'none'} |", flush=True)
 
 
