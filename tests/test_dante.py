@@ -457,3 +457,5 @@ def test_the_fold_figure_sets_each_file_apart(tmp_path):
     assert authors in text and authors not in mat
     assert {"GCFF", "DANTE (ours)", "pair model (put forward)"} <= set(mat) & set(text)
     assert _folds(tmp_path / "none.png", {"experiments": []}) is None and not (tmp_path / "none.png").exists()
+    mat_only = [e for e in results["experiments"] if e["dataset"] == "CocktailParty"]
+    assert list(_folds(tmp_path / "mat.png", {"experiments": mat_only})) == ["our protocol, GCFF .mat file"]

@@ -67,8 +67,9 @@ def _folds(path, results):
     """Test F1 of each fold, one row of panels a protocol and file: ours on the GCFF
     ``.mat`` (every detector run on it), and DANTE's on the DS_utils file beside its authors'
     saved results (quoted, not run here). The two files' orientations differ, so bars are
-    compared within a row only. Returns ``{panel title: the labels of its bars}``, or None
-    (nothing written) when a row would hold fewer than two detectors."""
+    compared within a row only. A row with fewer than two detectors (a run without the
+    DS_utils folds, say) is left out. Returns ``{row title: the labels of its bars}``, or
+    None (nothing written) when no row is left."""
     import matplotlib.pyplot as plt
 
     from .dante import fold_rows
@@ -78,11 +79,12 @@ def _folds(path, results):
               ("DANTE's protocol, DS_utils file", ("DANTE's", "—"), "DS_utils")]
     series = [[(label, per_fold) for label, protocol, file, per_fold in rows if protocol in prot and file == fl]
               for _, prot, fl in panels]
-    if not all(len(s) > 1 for s in series):
+    panels, series = [p for p, s in zip(panels, series) if len(s) > 1], [s for s in series if len(s) > 1]
+    if not series:
         return None
     labels = list(dict.fromkeys(label for s in series for label, _ in s))
     colour = {label: f"C{i}" for i, label in enumerate(labels)}
-    fig, axes = plt.subplots(2, 2, figsize=(12, 5.6), sharey=True)
+    fig, axes = plt.subplots(len(series), 2, figsize=(12, 2.8 * len(series)), sharey=True, squeeze=False)
     for (title, _, _), bars, ax_row in zip(panels, series, axes):
         w = 0.8 / len(bars)
         for t, (ax, T) in enumerate(zip(ax_row, ("T=2/3", "T=1"))):
