@@ -52,7 +52,7 @@ def candidates(B) -> dict:
 
 
 def main():
-    from ospace_lib.beyond.adapt import sweep_cuts
+    from ospace_lib.beyond.adapt import _pick, sweep_cuts
     from ospace_lib.beyond.affinity import THRESHOLDS, AffinityDetector, FeatureCache
     from ospace_lib.experiments import beyond as B
     from ospace_lib.experiments.splits import part_frames, split_parts
@@ -92,8 +92,8 @@ def main():
         # the five seeds' probabilities averaged, the cuts tuned on the pooled validation frames
         pool = [np.mean(z, axis=0) for z in zip(*(a for a, _ in seed_probs))]
         mean_test = [np.mean(z, axis=0) for z in zip(*(b for _, b in seed_probs))]
-        table = {t: both(va, g) for t, g in sweep_cuts(va, pool, THRESHOLDS).items()}
-        cut = [max(table, key=lambda t: (round(table[t][i], 9), -abs(t - 0.5), -t)) for i in (0, 1)]
+        table = {t: dict(zip(("2/3", "1"), both(va, g))) for t, g in sweep_cuts(va, pool, THRESHOLDS).items()}
+        cut = [_pick(table, T, 0.5) for T in ("2/3", "1")]   # AffinityDetector.tune's rule: ties nearest 0.5
         averaged.append(scored(test, mean_test, *cut))
         print(f"fold {k} done", file=sys.stderr, flush=True)
 
