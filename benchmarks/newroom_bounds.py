@@ -336,12 +336,8 @@ def variant_rows(data, lodo, cache, out, fmt, validation=False):
     for label, fn in methods.items():
         cells = {name: {k: fn(lodo[name], data[name].frames[:k], data[name].frames[FIRST:]) for k in KS}
                  for name in DATASETS}
-        means = [np.mean([cells[n][k] for n in DATASETS], axis=0).tolist() for k in KS]
-        below = [f"{n} T={T}" for n in DATASETS for i, T in enumerate(TS)
-                 if cells[n][10][i] < out["hindsight"][n]["GCFF k=10"][i]]
-        out["variants"][label] = {"cells": {n: {str(k): v for k, v in c.items()} for n, c in cells.items()},
-                                  "means": dict(zip(map(str, KS), means)), "below_gcff_k10": below}
-        print(f"| {label} | " + " | ".join(fmt(m) for m in means) + f" | {', '.join(below) or 'none'} |", flush=True)
+        out["variants"][label] = variant_row(label, cells, KS, {n: out["hindsight"][n]["GCFF k=10"] for n in DATASETS},
+                                             fmt)
     if validation:
         validation_rows(data, lodo, cache, out, fmt, {k: methods[k] for k in VALIDATED})
 
@@ -372,11 +368,18 @@ def validation_rows(data, lodo, cache, out, fmt, methods):
     rows["GCFF tuned on the k frames"] = gcff
     out["variants_validation"] = {}
     for label, cells in rows.items():
-        means = [np.mean([cells[n][k] for n in DATASETS], axis=0).tolist() for k in ks]
-        below = [f"{n} T={T}" for n in DATASETS for i, T in enumerate(TS) if cells[n][10][i] < gcff[n][10][i]]
-        out["variants_validation"][label] = {"cells": {n: {str(k): v for k, v in c.items()} for n, c in cells.items()},
-                                             "means": dict(zip(map(str, ks), means))}
-        print(f"| {label} | " + " | ".join(fmt(m) for m in means) + f" | {', '.join(below) or 'none'} |", flush=True)
+        out["variants_validation"][label] = variant_row(label, cells, ks, {n: gcff[n][10] for n in gcff}, fmt)
+
+
+def variant_row(label, cells, ks, gcff_k10, fmt) -> dict:
+    """Print one adaptation's table row (its mean over the datasets at each k, and the
+    k=10 cells below ``gcff_k10``, GCFF tuned on 10 frames, ``{dataset: [F1 each T]}``)
+    and return it for ``--json``; ``cells``: ``{dataset: {k: [F1 each T]}}``."""
+    means = [np.mean([c[k] for c in cells.values()], axis=0).tolist() for k in ks]
+    below = [f"{n} T={T}" for n, c in cells.items() for i, T in enumerate(TS) if c[10][i] < gcff_k10[n][i]]
+    print(f"| {label} | " + " | ".join(fmt(m) for m in means) + f" | {', '.join(below) or 'none'} |", flush=True)
+    return {"cells": {n: {str(k): v for k, v in c.items()} for n, c in cells.items()},
+            "means": dict(zip(map(str, ks), means)), "below_gcff_k10": below}
 
 
 def noise_rows(data, out, fmt):
