@@ -24,14 +24,17 @@ compared on validation frames alone (no test frame): each Cocktail Party validat
 split into two halves (alternate runs of 8 frames), the cut chosen on one half and scored
 on the other, both ways. The rules: the cut of each T chosen on the pooled validation
 frames (every dataset's validation part and the fold's block: what the model does), on
-the fold's Cocktail Party block alone, and each of these with one cut for both T (the best
-summed F1). The test blocks' means of each rule are printed beside, not used to choose.
+the fold's Cocktail Party block alone, each of these with one cut for both T (the best
+summed F1), and the label-free cut (``det.calibrate``'s rule) of the scored frames
+themselves, their labels unread, ties going to the pooled rule's cut: a transductive rule
+that reads the whole half (or test block) before it answers any frame of it. The test
+blocks' means of each rule are printed beside, not used to choose.
 
 ``--file dsutils/CocktailParty`` reads Cocktail Party from the DS_utils text file (the one
 DANTE's authors read) instead of the GCFF ``.mat``, and ``--protocol cv5-dante`` takes
 DANTE's folds for the bounds; ``--no-rules`` skips the cut-rule comparison.
 
-Not a test: about four minutes (ten trainings).
+Not a test: about six minutes (fifteen trainings).
 
     python benchmarks/fold_bounds.py [--file NAME] [--protocol cv5|cv5-dante] [--no-rules] [--json out.json]
 """
@@ -105,14 +108,15 @@ def main():
     return 0
 
 
-RULES = ("pooled", "Cocktail Party block", "pooled, one cut", "Cocktail Party block, one cut")
+RULES = ("pooled", "Cocktail Party block", "pooled, one cut", "Cocktail Party block, one cut",
+         "label-free, the scored frames")
 
 
 def cut_rules(data, cache) -> dict:
     """The cut rules of the module docstring: nested-validation and test means, both protocols."""
     import numpy as np
 
-    from ospace_lib.beyond.adapt import sweep_cuts
+    from ospace_lib.beyond.adapt import label_free_thresholds, sweep_cuts
     from ospace_lib.beyond.affinity import AffinityDetector
     from ospace_lib.experiments.beyond import _pair_training
     from ospace_lib.experiments.splits import part_frames, split_parts
@@ -133,6 +137,14 @@ def cut_rules(data, cache) -> dict:
 
     def scored(tab, pair):
         return [tab[pair[0]][0], tab[pair[1]][1]]
+
+    def label_free(det, frames, probs, prefer):
+        """``det.calibrate``'s cut of the scored frames themselves (their labels unread), ties
+        to ``prefer`` (the pooled rule's cut, chosen without the scored frames)."""
+        feats = [det._features(f, cache) for f in frames]
+        chosen, _ = label_free_thresholds(frames, probs, feats, len(det.gcff_grid), cuts,
+                                          prefer={"2/3": prefer[0], "1": prefer[1]})
+        return chosen["2/3"], chosen["1"]
 
     out = {}
     print("\ncut rules, nested validation (halves of each Cocktail Party validation block) | test blocks")
@@ -156,11 +168,17 @@ def cut_rules(data, cache) -> dict:
                     per, one = choose(tab)
                     got[name]["nested"].append(scored(held, per))
                     got[name + ", one cut"]["nested"].append(scored(held, one))
-            held = table(test, det.frame_probabilities(test, cache))
+                    if name == "pooled":
+                        free = label_free(det, [block[i] for i in b], [pb[i] for i in b], per)
+                        got[RULES[-1]]["nested"].append(scored(held, free))
+            pt = det.frame_probabilities(test, cache)
+            held = table(test, pt)
             for name, tab in (("pooled", table(others + block, po + pb)), ("Cocktail Party block", table(block, pb))):
                 per, one = choose(tab)
                 got[name]["test"].append(scored(held, per))
                 got[name + ", one cut"]["test"].append(scored(held, one))
+                if name == "pooled":
+                    got[RULES[-1]]["test"].append(scored(held, label_free(det, test, pt, per)))
         proto_name = "DANTE's" if proto else "ours"
         out[proto_name] = {r: {part: np.mean(v, axis=0).tolist() for part, v in d.items()} for r, d in got.items()}
         for r in RULES:
