@@ -31,6 +31,13 @@ the detector is sure of passes at once, and only one inside the margin waits unt
 probability leaves it: a pair wavering at the cut stops flickering, and no sure change
 lags. ``margin=0`` (default): the probabilities as they are.
 
+**Averaging** (``average=n``, causal): before the detector sees a frame, each person's
+position and orientation are replaced by their mean (orientation: the circular mean) over
+the last ``n`` frames that held them, this one included (:class:`InputAverage`). It
+changes the detector's input, not its decisions: where the tracker's error changes from
+frame to frame faster than people move, the average holds less of it. Someone not seen
+for ``n`` frames starts afresh. ``average=0`` or ``1`` (default 0): each frame as it is.
+
 **Memory** (``memory=m``, causal): a group that goes missing keeps its id for ``m``
 frames. If a group with the same members (Jaccard overlap at least ``min_overlap``)
 comes back within them, it takes the old id back (with ``joined``/``left`` for the
@@ -40,7 +47,7 @@ the group has been missing ``m`` frames. The groups of each frame stay the detec
 per-frame detector's.
 
 The command line: ``python -m ospace_lib track --data CocktailParty --out track.jsonl
-[--smooth N] [--margin X] [--memory M] [--annotated-only]`` writes one JSON line per frame,
+[--average N] [--smooth N] [--margin X] [--memory M] [--annotated-only]`` writes one JSON line per frame,
 ``{"timestamp": ..., "groups": [{"id": 3, "members": [ids...]}, ...], "events": [...]}``.
 """
 
@@ -57,8 +64,9 @@ import numpy as np
 
 from .detection import Detector, as_frames
 from .neighbourhoods import components, triu_pairs
+from .validation import check_ids, check_positions
 
-__all__ = ["GroupTracker", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
+__all__ = ["GroupTracker", "InputAverage", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
 
 
 @dataclass(frozen=True)
@@ -90,6 +98,72 @@ class TrackedFrame:
         return [g.members for g in self.groups]
 
 
+class InputAverage:
+    """Each person's position and orientation averaged over the last ``window`` frames.
+
+    Causal: :meth:`update` takes the frames in time order and answers each from it and
+    the frames before it only. A person's position is the mean of their positions in
+    the frames of the window that held them; their orientation the circular mean (the
+    direction of the summed unit vectors; where those cancel exactly, the latest
+    orientation). A person missing from the whole window starts afresh.
+
+    Parameters
+    ----------
+    window : int
+        Frames averaged, this one included (>= 1; 1: the input as it is).
+
+    Examples
+    --------
+    >>> avg = InputAverage(2)
+    >>> xy, yaw = avg.update([7], [[0.0, 0.0]], [0.1])
+    >>> xy, yaw = avg.update([7], [[1.0, 0.0]], [0.3])
+    >>> xy.tolist(), round(float(yaw[0]), 3)
+    ([[0.5, 0.0]], 0.2)
+    """
+
+    def __init__(self, window: int):
+        if isinstance(window, bool) or not isinstance(window, numbers.Integral) or window < 1:
+            raise ValueError(f"window must be an integer >= 1, got {window!r}")
+        self.window = int(window)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every frame seen."""
+        self._t = 0
+        self._seen = {}   # id -> deque of (frame number, x, y, cos yaw, sin yaw)
+
+    def update(self, ids, xy, yaw, where: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The averaged ``(xy, yaw)`` of this frame's people, rows in the order of ``ids``.
+
+        Raises
+        ------
+        ValueError
+            Naming ``where`` (e.g. ``"frame 12"``), when the ids are not distinct integers
+            or the positions and orientations are not finite arrays of shapes (P, 2), (P,).
+        """
+        try:
+            xy, yaw = check_positions(xy, yaw, check_units=False)
+            ids = check_ids(ids, len(xy))
+        except ValueError as e:
+            raise ValueError(f"{where or 'frame'}: {e}") from None
+        t, self._t = self._t, self._t + 1
+        oldest = t - self.window + 1
+        out_xy, out_yaw = np.empty_like(xy), np.empty_like(yaw)
+        for row, pid in enumerate(ids.tolist()):
+            hist = self._seen.setdefault(pid, deque())
+            hist.append((t, xy[row, 0], xy[row, 1], np.cos(yaw[row]), np.sin(yaw[row])))
+            while hist[0][0] < oldest:
+                hist.popleft()
+            h = np.array(hist)[:, 1:]
+            m = h.mean(axis=0)
+            out_xy[row] = m[:2]
+            out_yaw[row] = np.arctan2(m[3], m[2]) if np.hypot(m[2], m[3]) > 1e-12 else yaw[row]
+        # people gone for the whole window hold nothing any more
+        for pid in [p for p, hist in self._seen.items() if hist[-1][0] < oldest]:
+            del self._seen[pid]
+        return out_xy, out_yaw
+
+
 class GroupTracker:
     """Conversational groups tracked over frames (see the module docstring).
 
@@ -113,10 +187,13 @@ class GroupTracker:
         The hysteresis on pair probabilities, in probability (0 <= margin < 1); needs a
         detector with ``cut(T)`` and ``groups_from_affinity(affinity, T)`` and an
         ``extras["affinity"]`` in its detections (the pair detector has them).
+    average : int, default 0
+        The window of :class:`InputAverage` over the detector's input, in frames; 0 or
+        1: none.
     """
 
     def __init__(self, detector: Detector, smooth: int = 0, k: int | None = None, min_overlap: float = 0.5,
-                 T=None, memory: int = 0, margin: float = 0.0):
+                 T=None, memory: int = 0, margin: float = 0.0, average: int = 0):
         if not hasattr(detector, "predict"):
             raise ValueError(f"detector must be a Detector, got {type(detector).__name__}")
         self.detector = detector
@@ -138,6 +215,9 @@ class GroupTracker:
         if self.margin and not (hasattr(detector, "groups_from_affinity") and hasattr(detector, "cut")):
             raise ValueError(f"margin needs a detector with pair probabilities (cut and groups_from_affinity, "
                              f"as the pair detector has); {type(detector).__name__} has none")
+        if isinstance(average, bool) or not isinstance(average, numbers.Integral) or average < 0:
+            raise ValueError(f"average must be an integer >= 0, got {average!r}")
+        self.average = int(average)
         self.T = T
         self.reset()
 
@@ -151,12 +231,16 @@ class GroupTracker:
         self._linked = np.zeros(0, dtype=np.int64)  # margin: pair keys linked on the frame before
         self._seen = np.zeros(0, dtype=np.int64)    # margin: pair keys present on the frame before
         self._code = {}          # margin: tracker id -> a small number of its own, for the pair keys
+        self._average = InputAverage(self.average) if self.average > 1 else None
 
     # ------------------------------------------------------------------ one frame
     def update(self, frame) -> TrackedFrame:
         """Track one frame (anything with ``ids``, ``xy``, ``yaw``; ``timestamp`` if it has one)."""
         ids = [int(i) for i in np.asarray(frame.ids).reshape(-1)]
-        det = self.detector.predict(frame.xy, frame.yaw, T=self.T)
+        xy, yaw = frame.xy, frame.yaw
+        if self._average is not None:
+            xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {getattr(frame, 'timestamp', None)!r}")
+        det = self.detector.predict(xy, yaw, T=self.T)
         if self.margin:
             return self.observe_affinity(getattr(frame, "timestamp", None), ids, det.extras["affinity"])
         return self.observe(getattr(frame, "timestamp", None), ids,
@@ -335,9 +419,10 @@ def id_switches(tracked, gap: int = 30) -> int:
     return n
 
 
-def track_records(detector, frames, smooth=0, T=None, memory=0, margin=0.0) -> list:
+def track_records(detector, frames, smooth=0, T=None, memory=0, margin=0.0, average=0) -> list:
     """The JSON records of :class:`GroupTracker` over ``frames``."""
-    return [fr.record() for fr in GroupTracker(detector, smooth=smooth, T=T, memory=memory, margin=margin).run(frames)]
+    return [fr.record() for fr in GroupTracker(detector, smooth=smooth, T=T, memory=memory, margin=margin,
+                                               average=average).run(frames)]
 
 
 # ---------------------------------------------------------------------- command line
@@ -348,6 +433,8 @@ def add_parser(sub) -> None:
     t = sub.add_parser("track", help="track groups over every frame, one JSON line each (ids and events)")
     t.add_argument("--data", required=True, help="dataset name or folder")
     t.add_argument("--out", required=True, help="output .jsonl file")
+    t.add_argument("--average", type=int, default=0,
+                   help="average each person's position and orientation over the last N frames first (0: none)")
     t.add_argument("--smooth", type=int, default=0, help="causal smoothing window in frames (0: none)")
     t.add_argument("--margin", type=float, default=0.0,
                    help="hysteresis on the pair detector's probabilities, e.g. 0.1 (0: none)")
@@ -380,7 +467,8 @@ def cmd_track(args) -> None:
 
     ds = load_dataset(args.data, annotated_only=args.annotated_only, angle=args.angle)
     det = _detector(args.method, ds)
-    tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory, margin=args.margin)
+    tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory, margin=args.margin,
+                           average=args.average)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", encoding="utf-8") as fh:

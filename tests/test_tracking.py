@@ -8,7 +8,7 @@ import pytest
 from ospace_lib.baselines.gcff import GCFF
 from ospace_lib.cli import main
 from ospace_lib.datasets import Frame
-from ospace_lib.tracking import GroupTracker, id_switches
+from ospace_lib.tracking import GroupTracker, InputAverage, id_switches
 
 #: GCFF with the synthetic scenes' setting: a group on a 0.7 m circle facing its centre
 MODEL = GCFF(stride=0.7, mdl=3.0)
@@ -261,3 +261,101 @@ def test_the_cli_takes_a_margin(synthetic, tmp_path, capsys):
     assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--method", "gcff",
                  "--margin", "0.1"]) == 2
     assert "pair probabilities" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ averaging the input
+
+
+def test_the_input_average_is_a_causal_mean_that_forgets():
+    avg = InputAverage(2)
+    assert [avg.update([1], [[x, 0.0]], [0.0])[0][0, 0] for x in (0.0, 2.0, 4.0)] == [0.0, 1.0, 3.0]
+    # orientations average on the circle: across the wrap at pi, not through 0
+    avg = InputAverage(2)
+    avg.update([1], [[0.0, 0.0]], [np.pi - 0.1])
+    _, yaw = avg.update([1], [[0.0, 0.0]], [-np.pi + 0.1])
+    assert abs(abs(yaw[0]) - np.pi) < 1e-9
+    # a frame someone misses is skipped, not counted as a position; rows follow the ids given
+    avg = InputAverage(3)
+    avg.update([1, 2], [[0.0, 0.0], [5.0, 5.0]], [0.0, 0.0])
+    avg.update([2], [[5.0, 5.0]], [0.0])
+    xy, _ = avg.update([2, 1], [[5.0, 5.0], [3.0, 0.0]], [0.0, 0.0])
+    assert xy.tolist() == [[5.0, 5.0], [1.5, 0.0]]
+    # someone away for the whole window starts afresh
+    avg.update([2], [[5.0, 5.0]], [0.0])
+    avg.update([2], [[5.0, 5.0]], [0.0])
+    avg.update([2], [[5.0, 5.0]], [0.0])
+    xy, _ = avg.update([1], [[9.0, 9.0]], [0.0])
+    assert xy.tolist() == [[9.0, 9.0]]
+
+
+def test_the_input_average_refuses_bad_input_by_name():
+    for bad in (0, -2, 1.5, True):
+        with pytest.raises(ValueError, match="window"):
+            InputAverage(bad)
+    avg = InputAverage(3)
+    with pytest.raises(ValueError, match="frame 12.*finite"):
+        avg.update([1, 2], [[0.0, 0.0], [np.nan, 1.0]], [0.0, 0.0], where="frame 12")
+    with pytest.raises(ValueError, match="frame 13"):
+        avg.update([1, 1], [[0.0, 0.0], [1.0, 1.0]], [0.0, 0.0], where="frame 13")
+    with pytest.raises(ValueError, match="average"):
+        GroupTracker(MODEL, average=-1)
+
+
+def test_averaging_keeps_a_group_through_a_one_frame_glitch_of_the_tracker():
+    frames = [f for f, _ in zip(_story(), range(2))] * 2   # group A (1, 2, 3) and B (7, 8), four frames
+    frames = [f.replace(timestamp=t) for t, f in enumerate(frames)]
+    # frame 2: the tracker turns person 8 round, away from 7
+    turned = np.asarray(frames[2].ids) == 8
+    frames[2] = frames[2].replace(yaw=np.where(turned, frames[2].yaw + np.pi, frames[2].yaw))
+    strict = GCFF(stride=0.7, mdl=0.3)   # a label cost that splits two people whose o-spaces part
+    plain = GroupTracker(strict).run(frames)
+    averaged = GroupTracker(strict, average=3).run(frames)
+    assert (7, 8) not in plain[2].member_groups                    # the glitch breaks the pair ...
+    assert all((7, 8) in fr.member_groups for fr in averaged)      # ... the average keeps it
+    assert [fr.member_groups for fr in GroupTracker(strict, average=1).run(frames)] == \
+        [fr.member_groups for fr in plain]
+
+
+def test_averaging_the_tracks_wins_back_what_tracker_noise_costs(cocktail):
+    """Cocktail Party's 15 Hz tracks before each of the paper's test frames, with a fresh
+    error of 0.2 m and 30 degrees in every tracked frame (seeded): GCFF on the averaged last
+    8 tracked frames is close to its clean F1, on the noisy frame alone far below it."""
+    from ospace_lib.datasets import load_dataset, seq_split
+    from ospace_lib.metrics import f1_at
+
+    dense = load_dataset("CocktailParty", annotated_only=False).frames
+    where = {f.timestamp: k for k, f in enumerate(dense) if f.annotated}
+    test = list(cocktail.frames[seq_split(len(cocktail))["test"]])
+    rng = np.random.default_rng(0)
+    single, averaged = [], []
+    for f in test:
+        avg = InputAverage(8)
+        for k in range(where[f.timestamp] - 7, where[f.timestamp] + 1):
+            g = dense[k]
+            xy = g.xy + rng.normal(0.0, 0.2, g.xy.shape)
+            yaw = g.yaw + rng.normal(0.0, np.radians(30), g.n_people)
+            a_xy, a_yaw = avg.update(g.ids, xy, yaw)
+        assert np.array_equal(g.ids, f.ids)
+        single.append(f.replace(xy=xy, yaw=yaw))
+        averaged.append(f.replace(xy=a_xy, yaw=a_yaw))
+    truth = [f.groups for f in test]
+    score = {name: f1_at(truth, MODEL.predict_frames(fr))   # T = 2/3
+             for name, fr in (("clean", test), ("single", single), ("averaged", averaged))}
+    assert score["single"] < score["clean"] - 0.05
+    assert score["averaged"] > score["single"] + 0.04
+    assert score["averaged"] > score["clean"] - 0.03
+
+
+def test_the_cli_takes_an_average(synthetic, tmp_path, capsys):
+    from ospace_lib.datasets import load_dataset
+    from ospace_lib.tracking import track_records
+
+    out = tmp_path / "averaged.jsonl"
+    assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--method", "gcff",
+                 "--average", "5", "--annotated-only"]) == 0
+    ds = load_dataset(synthetic.gcff)
+    want = track_records(GCFF.for_dataset(ds), ds.frames, average=5)
+    assert [json.loads(x) for x in out.read_text().splitlines()] == json.loads(json.dumps(want))
+    assert want != track_records(GCFF.for_dataset(ds), ds.frames)   # the average changed something
+    assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--average", "-1"]) == 2
+    assert "average" in capsys.readouterr().err
