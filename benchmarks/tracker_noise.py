@@ -28,9 +28,15 @@ five per-frame draws of the same condition (the reference), then every (tau, W).
 per-frame target (at most 0.05 lost at 0.2 m / 30 degrees) is about single frames; a
 row with W > 1 reads the past and is reported beside it, as its own row.
 
-    python benchmarks/tracker_noise.py [--taus 0,1,3] [--windows 1,8,15,30] [--draws 5] [--json out.json]
+``--folds``: without added noise, does the average help on the tracker's own error? The
+five sequential folds (``cv5``, the ``.mat``): the put-forward recipe trained for each
+fold, then GCFF fixed and the fold's detector on Cocktail Party's annotated frames as they
+are and averaged over each window, F1 on the validation and test blocks (means of the
+five folds). Validation chooses; test is printed beside it.
 
-Not a test: about two minutes on one core.
+    python benchmarks/tracker_noise.py [--taus 0,1,3] [--windows 1,8,15,30] [--draws 5] [--folds] [--json out.json]
+
+Not a test: about a minute and a half on one core with 20 draws; ``--folds`` a minute more.
 """
 
 import argparse
@@ -90,6 +96,7 @@ def main():
     ap.add_argument("--taus", default="0,1,3")
     ap.add_argument("--windows", default="1,8,15,30")
     ap.add_argument("--draws", type=int, default=5)
+    ap.add_argument("--folds", action="store_true")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
 
@@ -114,10 +121,10 @@ def main():
     detectors = {"GCFF fixed": GCFF(**FIXED_GCFF), "pair detector": load(WEIGHTS["affinity"].path)}
     sigmas = (args.position, args.position, np.radians(args.orientation))
 
-    def score(frames_sets):
+    def score(frames_sets, which=None):
         """``{detector: [mean F1 T=2/3, mean F1 T=1]}`` over the draws."""
         out = {}
-        for name, det in detectors.items():
+        for name, det in (which or detectors).items():
             rows = []
             for frames in frames_sets:
                 truth = [f.groups for f in frames]
@@ -156,9 +163,48 @@ def main():
             row = score(sets[w])
             results["noisy"][f"{tau}/{w}"] = row
             line("AR(1)", f"{tau:g}", w, row)
+    if args.folds:
+        results["folds"] = fold_rows(cp, dense, where, windows, score)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
     return 0
+
+
+def fold_rows(cp, dense, where, windows, score) -> dict:
+    """``--folds``: ``{"detector/W": {"validation": [..], "test": [..]}}``, means of the five folds."""
+    from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
+    from ospace_lib.baselines.gcff import GCFF
+    from ospace_lib.datasets import load_dataset
+    from ospace_lib.experiments import beyond as B
+    from ospace_lib.experiments.splits import part_frames, split_parts
+    from ospace_lib.reference import FIXED_GCFF
+
+    data = {n: load_dataset(n) for n in B.ALL_DATASETS}
+    data["CocktailParty"] = cp
+    frames = {w: (cp.frames if w == 1 else [averaged_frame(f, dense, where[f.timestamp], w) for f in cp.frames])
+              for w in windows}
+    cache = FeatureCache()
+    got = {}
+    for k in range(1, 6):
+        split = f"cv5-fold{k}"
+        p = split_parts(len(cp), split)
+        det = AffinityDetector().fit(*B._pair_training(data, cp_split=split), cache=cache)
+        for name, d in (("GCFF fixed", GCFF(**FIXED_GCFF)), ("pair detector", det)):
+            for w in windows:
+                for part in ("val", "test"):
+                    row = score([part_frames(frames[w], p[part])], {name: d})[name]
+                    got.setdefault(f"{name}/{w}", {}).setdefault(part, []).append(row)
+        print(f"fold {k} done", file=sys.stderr, flush=True)
+    print("\nwithout added noise, the five folds (cv5, .mat), F1 T=2/3 / T=1, fold means\n")
+    print("| detector | window (frames) | validation | test |")
+    print("|---|---|---|---|")
+    out = {}
+    for key, parts in got.items():
+        out[key] = {("validation" if part == "val" else part): np.mean(v, axis=0).tolist() for part, v in parts.items()}
+        name, w = key.split("/")
+        v, t = out[key]["validation"], out[key]["test"]
+        print(f"| {name} | {w} | {v[0]:.3f} / {v[1]:.3f} | {t[0]:.3f} / {t[1]:.3f} |", flush=True)
+    return out
 
 
 if __name__ == "__main__":
