@@ -89,15 +89,14 @@ def main():
     with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         aff = dict(zip(jobs, pool.map(dante_affinities, *zip(*jobs))))
 
+    from _folds import fold_data
+
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
-    from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments import beyond as B
     from ospace_lib.experiments.splits import part_frames, split_parts
     from ospace_lib.metrics import score_both
 
-    data = {n: load_dataset(n) for n in B.ALL_DATASETS}
-    ds = load_dataset(FILE)
-    with_file = dict(data, CocktailParty=ds)
+    data, ds, with_file = fold_data(FILE)
     scenes = B._scenes()
     column = {}   # id(frame) -> DANTE's affinities of its pairs, for the fold being run
 
