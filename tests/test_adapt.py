@@ -8,7 +8,8 @@ import pytest
 
 import ospace_lib
 from ospace_lib.baselines.gcff import GCFF, TUNE_MDLS, TUNE_STRIDES
-from ospace_lib.beyond.adapt import cut_path, fit_calibration, label_free_thresholds, linkage_path, sweep_cuts
+from ospace_lib.beyond.adapt import (OnlineCalibration, cut_path, fit_calibration, frame_agreement, label_free_thresholds,
+                                     linkage_path, sweep_cuts)
 from ospace_lib.beyond.affinity import THRESHOLDS, AffinityDetector, average_link
 from ospace_lib.checkpoint import CheckpointError, read_checkpoint, write_checkpoint
 from ospace_lib.datasets import Frame
@@ -148,6 +149,44 @@ def test_calibrate_finds_the_room_s_cut_and_keeps_the_contract(cp_only, load_nam
     assert d.labels.shape == (f.n_people,) and d.extras["affinity"].shape == (f.n_people, f.n_people)
     assert cal.predict_frames(ds.frames[:3]) == [ospace_lib.Detection.id_groups(cal.predict(g.xy, g.yaw), g.ids)
                                                  for g in ds.frames[:3]]
+
+
+def test_frame_agreement_is_match_frame_at_once(rng):
+    from ospace_lib.groups import labels_to_groups
+    from ospace_lib.metrics import match_frame
+
+    for n in (1, 2, 3, 6, 11):
+        ids = np.arange(100, 100 + n)
+        parts = [rng.integers(0, k, n) for k in (1, 2, 3, n)] + [np.arange(n)]   # all alone too
+        got = frame_agreement(parts, parts[::-1])
+        for d, a in enumerate(parts):
+            for r, b in enumerate(parts[::-1]):
+                for t, T in enumerate(("2/3", "1")):
+                    m = match_frame(labels_to_groups(ids, b), labels_to_groups(ids, a), T)
+                    assert tuple(got[d, r, t]) == (m.precision, m.recall)
+
+
+def test_the_online_rule_is_calibrate_on_the_frames_seen_so_far(cp_only, load_named):
+    """Frame t's groups and cuts are those of det.calibrate(frames[:t + 1]): the rule that
+    reads a whole room, run causally; the detector itself never changes."""
+    frames = load_named("CoffeeBreak/Seq1").frames[:14]
+    before = dict(cp_only.thresholds_)
+    for T in ("2/3", "1"):
+        online = OnlineCalibration(cp_only, T=T)
+        moved = set()
+        for t, f in enumerate(frames):
+            got = online.update(f)
+            ref = cp_only.calibrate(frames[:t + 1])
+            assert online.thresholds_ == ref.thresholds_, t
+            assert sorted(got) == sorted(ref.predict_frames([f], T=T)[0]), t
+            moved.add(online.thresholds_[T])
+        assert len(moved) > 1 or moved != {before[T]}   # the rule moved the cut in this new room
+    assert cp_only.thresholds_ == before
+    online.reset()
+    assert online.thresholds_ == before and online.frames_seen == 0
+    # a frame of one person is answered and not read
+    one = Frame(timestamp="x", ids=[4], xy=[[0.0, 0.0]], yaw=[0.0])
+    assert online.update(one) == [(4,)] and online.frames_seen == 0
 
 
 def test_sweep_cuts_matches_predict_frames(cp_only, load_named):

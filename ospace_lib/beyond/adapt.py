@@ -44,7 +44,8 @@ from ..metrics import score_both
 from .linkage import cut_path, linkage_path
 
 __all__ = ["ADAPT_RIDGE", "ADAPT_RIDGES", "linkage_path", "cut_path", "sweep_cuts", "gcff_partitions", "label_free_thresholds",
-           "fit_calibration", "apply_calibration", "fit_rung", "calibrate", "adapt"]
+           "fit_calibration", "apply_calibration", "fit_rung", "calibrate", "frame_agreement", "OnlineCalibration",
+           "adapt"]
 
 #: Ridge penalty of the per-room calibration (in units of the labelled pairs' summed log
 #: loss): about the weight of thirty pairs, so five frames of six people (75 pairs) move it
@@ -225,6 +226,123 @@ def calibrate(det, frames, T=None, cache=None):
     new.history["calibrated"] = {"rule": "label-free: best agreement with GCFF over its grid",
                                  "frames": len(frames), "thresholds": dict(new.thresholds_)}
     return new
+
+
+def frame_agreement(detected, reference) -> np.ndarray:
+    """Precision and recall of partitions of one frame against others, at each T.
+
+    ``detected`` (D partitions) and ``reference`` (R partitions) are label arrays over the
+    same people. Entry ``[d, r, t]`` is ``(precision, recall)`` of
+    :func:`~ospace_lib.metrics.match_frame` with ``reference[r]``'s groups as the truth and
+    ``detected[d]``'s as the detection, at ``T_KEYS[t]`` (singletons ignored; 1 where a side
+    has no group), computed from the overlap counts at once instead of group by group.
+
+    Returns
+    -------
+    ndarray, shape (D, R, len(T_KEYS), 2)
+    """
+    from fractions import Fraction
+
+    def relabel(parts):
+        parts = [np.unique(np.asarray(x), return_inverse=True)[1].reshape(-1) for x in parts]
+        return np.array(parts, dtype=np.int64).reshape(len(parts), -1)
+
+    A, B = relabel(detected), relabel(reference)
+    D, R, P = len(A), len(B), A.shape[1]
+    out = np.ones((D, R, len(T_KEYS), 2))
+    if P == 0 or D == 0 or R == 0:
+        return out
+    # group sizes, and the overlap of every detected group with every reference group,
+    # for all D x R pairs of partitions at once
+    sa = np.bincount((np.arange(D)[:, None] * P + A).ravel(), minlength=D * P).reshape(D, P)
+    sb = np.bincount((np.arange(R)[:, None] * P + B).ravel(), minlength=R * P).reshape(R, P)
+    d, r = np.meshgrid(np.arange(D), np.arange(R), indexing="ij")
+    key = ((d[..., None] * R + r[..., None]) * P + A[:, None, :]) * P + B[None, :, :]
+    key, inter = np.unique(key.ravel(), return_counts=True)
+    j, rest = key % P, key // P
+    i, rest = rest % P, rest // P
+    pr, pd = rest % R, rest // R
+    ga, gb = sa[pd, i], sb[pr, j]
+    both = (ga >= 2) & (gb >= 2)
+    big = np.maximum(ga, gb)
+    n_det = (sa >= 2).sum(axis=1)[:, None]     # (D, 1)
+    n_true = (sb >= 2).sum(axis=1)[None, :]    # (1, R)
+    for t, key_T in enumerate(T_KEYS):
+        T = Fraction(key_T)
+        # overlap / larger size >= T, in integers; with T > 1/2 each such pair is a
+        # one-to-one match, as match_frame finds them
+        hit = both & (inter * T.denominator >= T.numerator * big)
+        tp = np.bincount(pd[hit] * R + pr[hit], minlength=D * R).reshape(D, R)
+        out[..., t, 0] = np.where(n_det > 0, tp / np.maximum(n_det, 1), 1.0)
+        out[..., t, 1] = np.where(n_true > 0, tp / np.maximum(n_true, 1), 1.0)
+    return out
+
+
+class OnlineCalibration:
+    """:func:`calibrate`'s label-free cut, re-chosen on every frame from the frames seen so far.
+
+    ``calibrate`` reads a room's frames all at once. A robot meets them one at a time:
+    :meth:`update` takes each frame in time order, adds it to what the rule has seen (its
+    agreement with GCFF at every cut and setting, the frame's labels never read) and cuts
+    it where the rule now picks. So frame ``t``'s groups are those of
+    ``det.calibrate(frames[:t + 1])`` on frame ``t``, at the cost of one frame instead of
+    ``t``. Left out of training, this gives each room 0.822 / 0.576 (mean F1 T=2/3 / T=1
+    over the four datasets, every frame), against 0.805 / 0.549 for the trained cut and
+    0.829 / 0.593 for ``calibrate`` on the whole sequence, which reads frames not yet seen
+    (``benchmarks/newroom_bounds.py``, section 5).
+
+    Parameters
+    ----------
+    detector : AffinityDetector
+        The fitted pair detector (left unchanged); before any frame of two or more people,
+        its own cuts are used.
+    T : {"2/3", "1"}, optional
+        Which T's cut :meth:`update` answers with (default: the detector's ``T``); the
+        rule keeps both (:attr:`thresholds_`).
+
+    Attributes
+    ----------
+    thresholds_ : dict ``{T: cut}``
+        The cuts chosen from the frames seen so far.
+    frames_seen : int
+        Frames of two or more people read so far.
+    """
+
+    def __init__(self, detector, T=None):
+        detector._fitted()
+        self.detector = detector
+        self.T = t_key(T) if T is not None else detector.T
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every frame seen (the detector's own cuts again)."""
+        det = self.detector
+        self.thresholds_ = {key: float(det.thresholds_[key]) for key in T_KEYS}
+        self.frames_seen = 0
+        # summed precision and recall of each cut against each GCFF setting, each T
+        self._sums = np.zeros((len(det.CUTS), len(det.gcff_grid), len(T_KEYS), 2))
+
+    def update(self, frame, cache=None) -> list:
+        """This frame's groups (tuples of ids, singletons included) at the cut the rule
+        picks once it has seen this frame (anything with ``ids``, ``xy``, ``yaw``)."""
+        from ..datasets import Frame
+
+        if not isinstance(frame, Frame):
+            frame = Frame(timestamp=getattr(frame, "timestamp", None), ids=frame.ids, xy=frame.xy, yaw=frame.yaw)
+        det = self.detector
+        if frame.n_people < 2:
+            return [(int(i),) for i in frame.ids]
+        X = det._features(frame, cache)
+        path = linkage_path(frame.n_people, det._probabilities(X))
+        labels = [cut_path(frame.n_people, path, t) for t in det.CUTS]
+        self._sums += frame_agreement(labels, gcff_partitions(frame.n_people, X, len(det.gcff_grid)))
+        self.frames_seen += 1
+        mean = self._sums / self.frames_seen
+        p, r = mean[..., 0], mean[..., 1]
+        f1 = np.where(p + r > 0, 2 * p * r / np.where(p + r > 0, p + r, 1.0), 0.0).max(axis=1)   # (cuts, T)
+        table = {float(t): {key: float(f1[c, k]) for k, key in enumerate(T_KEYS)} for c, t in enumerate(det.CUTS)}
+        self.thresholds_ = {key: float(_pick(table, key, float(det.thresholds_[key]))) for key in T_KEYS}
+        return labels_to_groups(frame.ids, labels[list(map(float, det.CUTS)).index(self.thresholds_[self.T])])
 
 
 def fit_rung(frames, feats, raw, G, ridge: float, n_gcff: int, cuts):
