@@ -136,8 +136,9 @@ def pretrained(name: str = "affinity", *, T=None, calibrate_on=None):
         the trained cut when each dataset was left out of training: mean F1 0.829 / 0.590
         against 0.805 / 0.549). The more frames the better: chosen from each frame
         alone the rule gains nothing (0.804 / 0.557), from every frame seen so far it
-        gives 0.822 / 0.576 (``benchmarks/newroom_bounds.py``, section 5), so a robot
-        can call this again on the frames it has seen. Without them the cuts are those
+        gives 0.822 / 0.576 (``benchmarks/newroom_bounds.py``, section 5), which
+        ``GroupTracker(det, calibrate=True)`` does frame by frame
+        (:class:`~ospace_lib.beyond.adapt.OnlineCalibration`). Without them the cuts are those
         tuned on the training datasets' validation frames. Deterministic either way.
     """
     if name not in WEIGHTS:

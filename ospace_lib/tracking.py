@@ -38,6 +38,13 @@ changes the detector's input, not its decisions: where the tracker's error chang
 frame to frame faster than people move, the average holds less of it. Someone not seen
 for ``n`` frames starts afresh. ``average=0`` or ``1`` (default 0): each frame as it is.
 
+**Calibration** (``calibrate=True``, causal; the pair detector): in a room the detector
+was not trained on, the cut where its probabilities are split into groups is re-chosen on
+every frame by the label-free rule of ``det.calibrate``, from the frames seen so far
+(:class:`~ospace_lib.beyond.adapt.OnlineCalibration`; no labels read). Left out of
+training, that gave each room 0.822 / 0.576 against 0.805 / 0.549 for the trained cut (mean
+F1 T=2/3 / T=1 over four datasets). In the room the detector was trained on, leave it off.
+
 **Memory** (``memory=m``, causal): a group that goes missing keeps its id for ``m``
 frames. If a group with the same members (Jaccard overlap at least ``min_overlap``)
 comes back within them, it takes the old id back (with ``joined``/``left`` for the
@@ -47,7 +54,7 @@ the group has been missing ``m`` frames. The groups of each frame stay the detec
 per-frame detector's.
 
 The command line: ``python -m ospace_lib track --data CocktailParty --out track.jsonl
-[--average N] [--smooth N] [--margin X] [--memory M] [--annotated-only]`` writes one JSON line per frame,
+[--average N] [--calibrate] [--smooth N] [--margin X] [--memory M] [--annotated-only]`` writes one JSON line per frame,
 ``{"timestamp": ..., "groups": [{"id": 3, "members": [ids...]}, ...], "events": [...]}``.
 """
 
@@ -190,10 +197,14 @@ class GroupTracker:
     average : int, default 0
         The window of :class:`InputAverage` over the detector's input, in frames; 0 or
         1: none.
+    calibrate : bool, default False
+        Re-choose the detector's cut on every frame from the frames seen so far, without
+        labels (:class:`~ospace_lib.beyond.adapt.OnlineCalibration`); needs a detector with
+        ``calibrate`` (the pair detector). Not with ``margin``.
     """
 
     def __init__(self, detector: Detector, smooth: int = 0, k: int | None = None, min_overlap: float = 0.5,
-                 T=None, memory: int = 0, margin: float = 0.0, average: int = 0):
+                 T=None, memory: int = 0, margin: float = 0.0, average: int = 0, calibrate: bool = False):
         if not hasattr(detector, "predict"):
             raise ValueError(f"detector must be a Detector, got {type(detector).__name__}")
         self.detector = detector
@@ -218,6 +229,14 @@ class GroupTracker:
         if isinstance(average, bool) or not isinstance(average, numbers.Integral) or average < 0:
             raise ValueError(f"average must be an integer >= 0, got {average!r}")
         self.average = int(average)
+        if not isinstance(calibrate, bool):
+            raise ValueError(f"calibrate must be True or False, got {calibrate!r}")
+        if calibrate and not hasattr(detector, "calibrate"):
+            raise ValueError(f"calibrate needs a detector with a cut to calibrate (the pair detector); "
+                             f"{type(detector).__name__} has none")
+        if calibrate and self.margin:
+            raise ValueError("calibrate and margin together are not supported: the margin holds pairs at a fixed cut")
+        self.calibrate = calibrate
         self.T = T
         self.reset()
 
@@ -232,14 +251,26 @@ class GroupTracker:
         self._seen = np.zeros(0, dtype=np.int64)    # margin: pair keys present on the frame before
         self._code = {}          # margin: tracker id -> a small number of its own, for the pair keys
         self._average = InputAverage(self.average) if self.average > 1 else None
+        if self.calibrate:
+            from .beyond.adapt import OnlineCalibration
+
+            self._online = OnlineCalibration(self.detector, T=self.T)
+        else:
+            self._online = None
 
     # ------------------------------------------------------------------ one frame
     def update(self, frame) -> TrackedFrame:
         """Track one frame (anything with ``ids``, ``xy``, ``yaw``; ``timestamp`` if it has one)."""
         ids = [int(i) for i in np.asarray(frame.ids).reshape(-1)]
         xy, yaw = frame.xy, frame.yaw
+        where = getattr(frame, "timestamp", None)
         if self._average is not None:
-            xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {getattr(frame, 'timestamp', None)!r}")
+            xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {where!r}")
+        if self._online is not None:
+            from .datasets import Frame
+
+            groups = self._online.update(Frame(timestamp=where, ids=ids, xy=xy, yaw=yaw, check_units=False))
+            return self.observe(where, ids, [g for g in groups if len(g) >= 2])
         det = self.detector.predict(xy, yaw, T=self.T)
         if self.margin:
             return self.observe_affinity(getattr(frame, "timestamp", None), ids, det.extras["affinity"])
@@ -419,10 +450,10 @@ def id_switches(tracked, gap: int = 30) -> int:
     return n
 
 
-def track_records(detector, frames, smooth=0, T=None, memory=0, margin=0.0, average=0) -> list:
+def track_records(detector, frames, smooth=0, T=None, memory=0, margin=0.0, average=0, calibrate=False) -> list:
     """The JSON records of :class:`GroupTracker` over ``frames``."""
     return [fr.record() for fr in GroupTracker(detector, smooth=smooth, T=T, memory=memory, margin=margin,
-                                               average=average).run(frames)]
+                                               average=average, calibrate=calibrate).run(frames)]
 
 
 # ---------------------------------------------------------------------- command line
@@ -435,6 +466,8 @@ def add_parser(sub) -> None:
     t.add_argument("--out", required=True, help="output .jsonl file")
     t.add_argument("--average", type=int, default=0,
                    help="average each person's position and orientation over the last N frames first (0: none)")
+    t.add_argument("--calibrate", action="store_true",
+                   help="the pair detector in a new room: re-choose its cut from the frames seen so far, no labels")
     t.add_argument("--smooth", type=int, default=0, help="causal smoothing window in frames (0: none)")
     t.add_argument("--margin", type=float, default=0.0,
                    help="hysteresis on the pair detector's probabilities, e.g. 0.1 (0: none)")
@@ -468,7 +501,7 @@ def cmd_track(args) -> None:
     ds = load_dataset(args.data, annotated_only=args.annotated_only, angle=args.angle)
     det = _detector(args.method, ds)
     tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory, margin=args.margin,
-                           average=args.average)
+                           average=args.average, calibrate=args.calibrate)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", encoding="utf-8") as fh:

@@ -359,3 +359,36 @@ def test_the_cli_takes_an_average(synthetic, tmp_path, capsys):
     assert want != track_records(GCFF.for_dataset(ds), ds.frames)   # the average changed something
     assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--average", "-1"]) == 2
     assert "average" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ calibrating online
+
+
+def test_calibrate_re_cuts_each_frame_from_the_frames_seen_so_far(load_named):
+    """The tracker's groups with calibrate=True are, frame by frame, those of the detector
+    calibrated (label-free) on every frame up to that one; the detector stays as it was."""
+    import ospace_lib
+
+    det = ospace_lib.pretrained()
+    frames = load_named("CoffeeBreak/Seq2").frames[:10]
+    tracked = GroupTracker(det, calibrate=True).run(frames)
+    for t, (fr, f) in enumerate(zip(tracked, frames)):
+        want = sorted(g for g in det.calibrate(frames[:t + 1]).predict_frames([f])[0] if len(g) >= 2)
+        assert sorted(fr.member_groups) == want, t
+    assert det.thresholds_ == ospace_lib.pretrained().thresholds_
+    with pytest.raises(ValueError, match="calibrate needs"):
+        GroupTracker(MODEL, calibrate=True)
+    with pytest.raises(ValueError, match="margin"):
+        GroupTracker(det, calibrate=True, margin=0.1)
+    with pytest.raises(ValueError, match="True or False"):
+        GroupTracker(det, calibrate="yes")
+
+
+def test_the_cli_takes_calibrate(synthetic, tmp_path, capsys):
+    out = tmp_path / "calibrated.jsonl"
+    assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--calibrate",
+                 "--annotated-only"]) == 0
+    assert len(out.read_text().splitlines()) == len(synthetic.annotated)
+    assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--method", "gcff",
+                 "--calibrate"]) == 2
+    assert "calibrate needs" in capsys.readouterr().err
