@@ -11,8 +11,12 @@ core: at most 3 ms at 6 people, 20 ms at 50, 66 ms at 100. The heatmap detector
 (``pretrained("anyroom")``) has 25 slots and a 16 m canvas: it refuses larger crowds
 (the table says so). ``--unsplit`` also times GCFF and the pair detector on the whole
 frame, as before the neighbourhood split (same groups, checked here on every frame).
+``--online`` also times the pair detector with the label-free cut re-chosen on each frame
+from the frames seen so far (:class:`ospace_lib.beyond.adapt.OnlineCalibration`, what
+``GroupTracker(calibrate=True)`` runs): the scenes of a size fed to it in turn, each
+timed; it reads every pair (no neighbourhood split). No target is set for it.
 
-    python benchmarks/bench_crowd.py [--sizes 6,25,50,100,200] [--frames 5] [--unsplit]
+    python benchmarks/bench_crowd.py [--sizes 6,25,50,100,200] [--frames 5] [--unsplit] [--online]
                                      [--spacing 2.5,4] [--json out.json]
 
 Times are CPU time of the one thread (``time.thread_time``), which other processes on
@@ -70,6 +74,26 @@ def time_detector(det, scenes, repeats=1):
     return statistics.median(cpu), statistics.median(wall), groups
 
 
+class _Online:
+    """``predict`` for :func:`time_detector`: one :class:`OnlineCalibration` update of a
+    frame (its rule carries on from the frames before)."""
+
+    def __init__(self, det):
+        from ospace_lib.beyond.adapt import OnlineCalibration
+
+        self.online = OnlineCalibration(det)
+        self.n = 0
+
+    def predict(self, xy, yaw):
+        from types import SimpleNamespace
+
+        from ospace_lib.datasets import Frame
+
+        self.n += 1
+        frame = Frame(timestamp=self.n, ids=np.arange(len(xy)), xy=xy, yaw=yaw, check_units=False)
+        return SimpleNamespace(groups=[g for g in self.online.update(frame) if len(g) >= 2])
+
+
 def exponent(sizes, ms, low=25):
     """Slope of log(ms) against log(people), from ``low`` people up."""
     pts = [(np.log(p), np.log(t)) for p, t in zip(sizes, ms) if p >= low and t is not None and t > 0]
@@ -87,6 +111,7 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3, help="best of this many runs a scene")
     ap.add_argument("--unsplit", action="store_true", help="also time the whole-frame computation")
     ap.add_argument("--unsplit-max", type=int, default=100, help="largest crowd timed unsplit (slow)")
+    ap.add_argument("--online", action="store_true", help="also time OnlineCalibration (GroupTracker(calibrate=True))")
     ap.add_argument("--no-anyroom", action="store_true")
     ap.add_argument("--json", help="write the numbers here")
     args = ap.parse_args(argv)
@@ -107,6 +132,8 @@ def main(argv=None):
         unsplit = ospace_lib.pretrained("affinity")
         unsplit.split = False
         dets["affinity (whole frame)"] = unsplit
+    if args.online:
+        dets["affinity + online cut"] = _Online(ospace_lib.pretrained("affinity"))
     if not args.no_anyroom:
         dets["anyroom"] = ospace_lib.pretrained("anyroom")
     results = {}

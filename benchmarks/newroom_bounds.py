@@ -45,7 +45,9 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    frames seen so far. Zero-shot, all frames, each frame cut where the label-free rule
    picks on: that frame alone; the last 5 or 20 frames; every frame so far (a robot that
    keeps what it has seen); beside the detector's own cut and ``calibrate`` on the
-   whole sequence (which reads frames not yet seen).
+   whole sequence (which reads frames not yet seen); and the library's
+   :class:`~ospace_lib.beyond.adapt.OnlineCalibration` (what ``GroupTracker(calibrate=True)``
+   runs), which should give the "every frame so far" row.
 
 Not a test: on the 2-core CPU, sections 1 and 2 with ``--validation`` take about half an hour
 (three trainings, then the adaptations' leave-one-frame-out loops); the others a few minutes each.
@@ -494,12 +496,13 @@ def room_cut_rows(data, lodo, cache, out, fmt):
 
 def online_cut_rows(data, lodo, cache, out, fmt):
     """Section 5: the label-free cut chosen from the frames seen so far."""
-    from ospace_lib.beyond.adapt import _pick, gcff_partitions, label_free_thresholds, sweep_cuts
+    from ospace_lib.beyond.adapt import OnlineCalibration, _pick, gcff_partitions, label_free_thresholds, sweep_cuts
     from ospace_lib.groups import labels_to_groups
     from ospace_lib.metrics import match_frame
 
     windows = {"that frame alone": 1, "the last 5 frames": 5, "the last 20 frames": 20, "every frame so far": None}
-    rows = {"its own cut (zero-shot)": [], **{f"label-free, {w}": [] for w in windows},
+    library = "OnlineCalibration (GroupTracker(calibrate=True)): every frame so far"
+    rows = {"its own cut (zero-shot)": [], **{f"label-free, {w}": [] for w in windows}, library: [],
             "calibrate on the whole sequence (reads frames not yet seen)": []}
     for name, det in lodo.items():
         frames = list(data[name].frames)
@@ -542,6 +545,9 @@ def online_cut_rows(data, lodo, cache, out, fmt):
         for label, w in windows.items():
             rows[f"label-free, {label}"].append([f1s(frames, [got[pick(k, w, t, T)][k] for k in range(len(frames))])[t]
                                                  for t, T in enumerate(TS)])
+        # the library's online rule, frame by frame: it should give the row above
+        online = {T: OnlineCalibration(det, T=T) for T in TS}
+        rows[library].append([f1s(frames, [online[T].update(f, cache) for f in frames])[t] for t, T in enumerate(TS)])
     print("\n## 5. The label-free cut online: chosen from the frames seen so far (zero-shot, all frames, "
           "F1 T=2/3 / T=1)\n")
     print("| cut | " + " | ".join(lodo) + " | mean |")
