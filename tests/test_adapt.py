@@ -187,6 +187,10 @@ def test_the_online_rule_is_calibrate_on_the_frames_seen_so_far(cp_only, load_na
     # a frame of one person is answered and not read
     one = Frame(timestamp="x", ids=[4], xy=[[0.0, 0.0]], yaw=[0.0])
     assert online.update(one) == [(4,)] and online.frames_seen == 0
+    with pytest.raises(ValueError, match="pair detector"):
+        OnlineCalibration(GCFF(**FIXED_GCFF))
+    with pytest.raises(ValueError):
+        OnlineCalibration(cp_only, T="3/4")
 
 
 def test_sweep_cuts_matches_predict_frames(cp_only, load_named):

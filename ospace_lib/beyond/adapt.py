@@ -309,6 +309,8 @@ class OnlineCalibration:
     """
 
     def __init__(self, detector, T=None):
+        if not (hasattr(detector, "calibrate") and hasattr(detector, "gcff_grid")):
+            raise ValueError(f"OnlineCalibration needs the pair detector (AffinityDetector), got {type(detector).__name__}")
         detector._fitted()
         self.detector = detector
         self.T = t_key(T) if T is not None else detector.T
