@@ -43,7 +43,9 @@ was not trained on, the cut where its probabilities are split into groups is re-
 every frame by the label-free rule of ``det.calibrate``, from the frames seen so far
 (:class:`~ospace_lib.beyond.adapt.OnlineCalibration`; no labels read). Left out of
 training, that gave each room 0.822 / 0.576 against 0.805 / 0.549 for the trained cut (mean
-F1 T=2/3 / T=1 over four datasets). In the room the detector was trained on, leave it off.
+F1 T=2/3 / T=1 over four datasets). In the room the detector was trained on, leave it off:
+there the label-free cut is no better than the trained one on validation frames, and
+under DANTE's folds worse (``benchmarks/fold_bounds.py``, its fifth rule).
 
 **Memory** (``memory=m``, causal): a group that goes missing keeps its id for ``m``
 frames. If a group with the same members (Jaccard overlap at least ``min_overlap``)
