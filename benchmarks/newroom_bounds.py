@@ -496,9 +496,7 @@ def room_cut_rows(data, lodo, cache, out, fmt):
 
 def online_cut_rows(data, lodo, cache, out, fmt):
     """Section 5: the label-free cut chosen from the frames seen so far."""
-    from ospace_lib.beyond.adapt import OnlineCalibration, _pick, gcff_partitions, label_free_thresholds, sweep_cuts
-    from ospace_lib.groups import labels_to_groups
-    from ospace_lib.metrics import match_frame
+    from ospace_lib.beyond.adapt import OnlineCalibration, _agreement, _frame_sums, _pick, label_free_thresholds, sweep_cuts
 
     windows = {"that frame alone": 1, "the last 5 frames": 5, "the last 20 frames": 20, "every frame so far": None}
     library = "OnlineCalibration (GroupTracker(calibrate=True)): every frame so far"
@@ -509,41 +507,33 @@ def online_cut_rows(data, lodo, cache, out, fmt):
         n_gcff = len(det.gcff_grid)
         feats = [det._features(f, cache) for f in frames]
         probs = [det._probabilities(X) for X in feats]
-        truth = [f.groups for f in frames]
         got = sweep_cuts(frames, probs, det.CUTS)
         cuts = list(got)
         # agreement of every cut with every GCFF setting, per frame: precision and recall
         # (the label-free rule's score is the F1 of their means over the frames it reads,
         # best over the settings, as ``calibrate`` scores its frames)
-        pr = np.zeros((len(frames), len(cuts), n_gcff, 2, 2))
         ok = np.array([f.n_people >= 2 for f in frames])
+        pr = np.zeros((len(frames), len(cuts), n_gcff, len(TS), 2))
         for k, f in enumerate(frames):
-            if not ok[k]:
-                continue
-            pseudo = [labels_to_groups(f.ids, lab) for lab in gcff_partitions(f.n_people, feats[k], n_gcff)]
-            for c, cut in enumerate(cuts):
-                for g, ps in enumerate(pseudo):
-                    for t, T in enumerate(TS):
-                        m = match_frame(ps, got[cut][k], T)
-                        pr[k, c, g, t] = m.precision, m.recall
+            if ok[k]:
+                pr[k] = _frame_sums(f.n_people, probs[k], feats[k], n_gcff, cuts)[1]
         csum = np.cumsum(pr, axis=0)      # frames of fewer than two people add nothing
         cnt = np.cumsum(ok)
 
-        def pick(k, w, t, T):
+        def pick(k, w, T):
             lo = 0 if w is None else max(0, k - w + 1)
             n = cnt[k] - (cnt[lo - 1] if lo else 0)
             if n == 0:
                 return det.thresholds_[T]
-            m = (csum[k] - (csum[lo - 1] if lo else 0))[:, :, t] / n          # (cuts, settings, 2)
-            f1 = np.where(m.sum(-1) > 0, 2 * m[..., 0] * m[..., 1] / np.maximum(m.sum(-1), 1e-12), 0.0).max(1)
-            return _pick({cut: {T: f1[c]} for c, cut in enumerate(cuts)}, T, det.thresholds_[T])   # calibrate's ties
+            table = _agreement((csum[k] - (csum[lo - 1] if lo else 0)) / n, cuts)
+            return _pick(table, T, det.thresholds_[T])   # calibrate's ties
 
         lf, _ = label_free_thresholds(frames, probs, feats, n_gcff, det.CUTS, prefer=det.thresholds_)
         rows["its own cut (zero-shot)"].append([f1s(frames, got[det.thresholds_[T]])[t] for t, T in enumerate(TS)])
         rows["calibrate on the whole sequence (reads frames not yet seen)"].append(
             [f1s(frames, got[lf[T]])[t] for t, T in enumerate(TS)])
         for label, w in windows.items():
-            rows[f"label-free, {label}"].append([f1s(frames, [got[pick(k, w, t, T)][k] for k in range(len(frames))])[t]
+            rows[f"label-free, {label}"].append([f1s(frames, [got[pick(k, w, T)][k] for k in range(len(frames))])[t]
                                                  for t, T in enumerate(TS)])
         # the library's online rule, frame by frame: it should give the row above
         online = {T: OnlineCalibration(det, T=T) for T in TS}

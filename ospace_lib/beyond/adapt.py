@@ -83,21 +83,72 @@ def gcff_partitions(n: int, X, n_gcff: int) -> list[np.ndarray]:
     return out
 
 
-def _agreement(frames, features, n_gcff, cuts) -> dict:
-    """``{threshold: {T: F1 of the cut against the best-agreeing GCFF setting}}``."""
-    pseudo = [[] for _ in range(n_gcff)]
-    for f, X in zip(frames, features):
-        for g, lab in enumerate(gcff_partitions(f.n_people, X, n_gcff)):
-            pseudo[g].append(labels_to_groups(f.ids, lab))
-    table = {}
-    for t, groups in cuts.items():
-        best = {T: 0.0 for T in T_KEYS}
-        for ps in pseudo:
-            s = score_both(ps, groups)
-            for T in T_KEYS:
-                best[T] = max(best[T], s[f"T={T}"].f1)
-        table[t] = best
-    return table
+def frame_agreement(detected, reference) -> np.ndarray:
+    """Precision and recall of partitions of one frame against others, at each T.
+
+    ``detected`` (D partitions) and ``reference`` (R partitions) are label arrays over the
+    same people. Entry ``[d, r, t]`` is ``(precision, recall)`` of
+    :func:`~ospace_lib.metrics.match_frame` with ``reference[r]``'s groups as the truth and
+    ``detected[d]``'s as the detection, at ``T_KEYS[t]`` (singletons ignored; 1 where a side
+    has no group), computed from the overlap counts at once instead of group by group.
+
+    Returns
+    -------
+    ndarray, shape (D, R, len(T_KEYS), 2)
+    """
+    from fractions import Fraction
+
+    def relabel(parts):
+        parts = [np.unique(np.asarray(x), return_inverse=True)[1].reshape(-1) for x in parts]
+        return np.array(parts, dtype=np.int64).reshape(len(parts), -1)
+
+    A, B = relabel(detected), relabel(reference)
+    D, R, P = len(A), len(B), A.shape[1]
+    out = np.ones((D, R, len(T_KEYS), 2))
+    if P == 0 or D == 0 or R == 0:
+        return out
+    # group sizes, and the overlap of every detected group with every reference group,
+    # for all D x R pairs of partitions at once
+    sa = np.bincount((np.arange(D)[:, None] * P + A).ravel(), minlength=D * P).reshape(D, P)
+    sb = np.bincount((np.arange(R)[:, None] * P + B).ravel(), minlength=R * P).reshape(R, P)
+    d, r = np.meshgrid(np.arange(D), np.arange(R), indexing="ij")
+    key = ((d[..., None] * R + r[..., None]) * P + A[:, None, :]) * P + B[None, :, :]
+    key, inter = np.unique(key.ravel(), return_counts=True)
+    j, rest = key % P, key // P
+    i, rest = rest % P, rest // P
+    pr, pd = rest % R, rest // R
+    ga, gb = sa[pd, i], sb[pr, j]
+    both = (ga >= 2) & (gb >= 2)
+    big = np.maximum(ga, gb)
+    n_det = (sa >= 2).sum(axis=1)[:, None]     # (D, 1)
+    n_true = (sb >= 2).sum(axis=1)[None, :]    # (1, R)
+    for t, key_T in enumerate(T_KEYS):
+        T = Fraction(key_T)
+        # overlap / larger size >= T, in integers; with T > 1/2 each such pair is a
+        # one-to-one match, as match_frame finds them
+        hit = both & (inter * T.denominator >= T.numerator * big)
+        tp = np.bincount(pd[hit] * R + pr[hit], minlength=D * R).reshape(D, R)
+        out[..., t, 0] = np.where(n_det > 0, tp / np.maximum(n_det, 1), 1.0)
+        out[..., t, 1] = np.where(n_true > 0, tp / np.maximum(n_true, 1), 1.0)
+    return out
+
+
+def _frame_sums(n: int, probabilities, X, n_gcff: int, cuts):
+    """One frame's labels at each cut (average linkage run once) and their
+    :func:`frame_agreement` with GCFF's partition at each setting of the features' grid:
+    ``(labels, array (cuts, settings, T, 2))``."""
+    path = linkage_path(n, probabilities)
+    labels = [cut_path(n, path, t) for t in cuts]
+    return labels, frame_agreement(labels, gcff_partitions(n, X, n_gcff))
+
+
+def _agreement(mean, cuts) -> dict:
+    """``{threshold: {T: F1 of the cut against the best-agreeing GCFF setting}}`` from the
+    frames' mean precision and recall ``(cuts, settings, T, 2)`` (the protocol's F1 with
+    GCFF's groups in the place of the truth)."""
+    p, r = mean[..., 0], mean[..., 1]
+    f1 = np.where(p + r > 0, 2 * p * r / np.where(p + r > 0, p + r, 1.0), 0.0).max(axis=1)
+    return {float(t): {T: float(f1[c, k]) for k, T in enumerate(T_KEYS)} for c, t in enumerate(cuts)}
 
 
 def _pick(table: dict, T: str, prefer: float) -> float:
@@ -134,7 +185,9 @@ def label_free_thresholds(frames, probabilities, features, n_gcff: int, threshol
     frames = [frames[k] for k in keep]
     probabilities = [probabilities[k] for k in keep]
     features = [features[k] for k in keep]
-    table = _agreement(frames, features, n_gcff, sweep_cuts(frames, probabilities, thresholds))
+    sums = sum(_frame_sums(f.n_people, p, X, n_gcff, thresholds)[1]
+               for f, p, X in zip(frames, probabilities, features))
+    table = _agreement(sums / len(frames), thresholds)
     prefer = prefer or {}
     return {T: _pick(table, T, prefer.get(T, 0.5)) for T in T_KEYS}, table
 
@@ -228,56 +281,6 @@ def calibrate(det, frames, T=None, cache=None):
     return new
 
 
-def frame_agreement(detected, reference) -> np.ndarray:
-    """Precision and recall of partitions of one frame against others, at each T.
-
-    ``detected`` (D partitions) and ``reference`` (R partitions) are label arrays over the
-    same people. Entry ``[d, r, t]`` is ``(precision, recall)`` of
-    :func:`~ospace_lib.metrics.match_frame` with ``reference[r]``'s groups as the truth and
-    ``detected[d]``'s as the detection, at ``T_KEYS[t]`` (singletons ignored; 1 where a side
-    has no group), computed from the overlap counts at once instead of group by group.
-
-    Returns
-    -------
-    ndarray, shape (D, R, len(T_KEYS), 2)
-    """
-    from fractions import Fraction
-
-    def relabel(parts):
-        parts = [np.unique(np.asarray(x), return_inverse=True)[1].reshape(-1) for x in parts]
-        return np.array(parts, dtype=np.int64).reshape(len(parts), -1)
-
-    A, B = relabel(detected), relabel(reference)
-    D, R, P = len(A), len(B), A.shape[1]
-    out = np.ones((D, R, len(T_KEYS), 2))
-    if P == 0 or D == 0 or R == 0:
-        return out
-    # group sizes, and the overlap of every detected group with every reference group,
-    # for all D x R pairs of partitions at once
-    sa = np.bincount((np.arange(D)[:, None] * P + A).ravel(), minlength=D * P).reshape(D, P)
-    sb = np.bincount((np.arange(R)[:, None] * P + B).ravel(), minlength=R * P).reshape(R, P)
-    d, r = np.meshgrid(np.arange(D), np.arange(R), indexing="ij")
-    key = ((d[..., None] * R + r[..., None]) * P + A[:, None, :]) * P + B[None, :, :]
-    key, inter = np.unique(key.ravel(), return_counts=True)
-    j, rest = key % P, key // P
-    i, rest = rest % P, rest // P
-    pr, pd = rest % R, rest // R
-    ga, gb = sa[pd, i], sb[pr, j]
-    both = (ga >= 2) & (gb >= 2)
-    big = np.maximum(ga, gb)
-    n_det = (sa >= 2).sum(axis=1)[:, None]     # (D, 1)
-    n_true = (sb >= 2).sum(axis=1)[None, :]    # (1, R)
-    for t, key_T in enumerate(T_KEYS):
-        T = Fraction(key_T)
-        # overlap / larger size >= T, in integers; with T > 1/2 each such pair is a
-        # one-to-one match, as match_frame finds them
-        hit = both & (inter * T.denominator >= T.numerator * big)
-        tp = np.bincount(pd[hit] * R + pr[hit], minlength=D * R).reshape(D, R)
-        out[..., t, 0] = np.where(n_det > 0, tp / np.maximum(n_det, 1), 1.0)
-        out[..., t, 1] = np.where(n_true > 0, tp / np.maximum(n_true, 1), 1.0)
-    return out
-
-
 class OnlineCalibration:
     """:func:`calibrate`'s label-free cut, re-chosen on every frame from the frames seen so far.
 
@@ -335,16 +338,12 @@ class OnlineCalibration:
         if frame.n_people < 2:
             return [(int(i),) for i in frame.ids]
         X = det._features(frame, cache)
-        path = linkage_path(frame.n_people, det._probabilities(X))
-        labels = [cut_path(frame.n_people, path, t) for t in det.CUTS]
-        self._sums += frame_agreement(labels, gcff_partitions(frame.n_people, X, len(det.gcff_grid)))
+        labels, agreement = _frame_sums(frame.n_people, det._probabilities(X), X, len(det.gcff_grid), det.CUTS)
+        self._sums += agreement
         self.frames_seen += 1
-        mean = self._sums / self.frames_seen
-        p, r = mean[..., 0], mean[..., 1]
-        f1 = np.where(p + r > 0, 2 * p * r / np.where(p + r > 0, p + r, 1.0), 0.0).max(axis=1)   # (cuts, T)
-        table = {float(t): {key: float(f1[c, k]) for k, key in enumerate(T_KEYS)} for c, t in enumerate(det.CUTS)}
+        table = _agreement(self._sums / self.frames_seen, det.CUTS)
         self.thresholds_ = {key: float(_pick(table, key, float(det.thresholds_[key]))) for key in T_KEYS}
-        return labels_to_groups(frame.ids, labels[list(map(float, det.CUTS)).index(self.thresholds_[self.T])])
+        return labels_to_groups(frame.ids, labels[list(table).index(self.thresholds_[self.T])])
 
 
 def fit_rung(frames, feats, raw, G, ridge: float, n_gcff: int, cuts):
