@@ -32,7 +32,6 @@ Not a test: a few minutes on the 2-core CPU.
 import argparse
 import json
 import sys
-import warnings
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -67,26 +66,18 @@ def main():
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
 
+    from _folds import cut_scores, fold_data
+
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
-    from ospace_lib.beyond.adapt import sweep_cuts
     from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments import beyond as B
     from ospace_lib.experiments.splits import part_frames, split_parts
-    from ospace_lib.metrics import score_both
 
-    warnings.filterwarnings("ignore", category=UserWarning)
-    data = {n: load_dataset(n) for n in B.ALL_DATASETS}
-    ds = data["CocktailParty"]
+    data, ds, _ = fold_data("CocktailParty")
     dense = load_dataset("CocktailParty", annotated_only=False).frames
     annotated_index = {f.timestamp: k for k, f in enumerate(dense) if f.annotated}
     offset_sets = [tuple(int(x) for x in s.split(",")) for s in args.offsets.split(";")]
     cache = FeatureCache()
-
-    def scored(frames, probs, cut23, cut1):
-        g = sweep_cuts(frames, probs, sorted({cut23, cut1}))
-        truth = [f.groups for f in frames]
-        a, b = score_both(truth, g[cut23]), score_both(truth, g[cut1])
-        return [a["T=2/3"].f1, b["T=1"].f1, b["T=2/3"].f1]
 
     out = {}
     for proto in args.protocols.split(","):
@@ -107,7 +98,7 @@ def main():
                 det = AffinityDetector().fit(frames, va, cache=cache)
                 cut = (det.thresholds_["2/3"], det.thresholds_["1"])
                 pv, pt = det.frame_probabilities(val, cache), det.frame_probabilities(test, cache)
-                rows.setdefault(label.split(" (")[0], []).append((scored(val, pv, *cut), scored(test, pt, *cut)))
+                rows.setdefault(label.split(" (")[0], []).append((cut_scores(val, pv, *cut), cut_scores(test, pt, *cut)))
             print(f"{proto} fold {k} done", file=sys.stderr, flush=True)
         print(f"\n.mat, protocol {proto}; mean of five folds, F1 T=2/3 / T=1 (each T on its own cut | "
               "one detection)\n")

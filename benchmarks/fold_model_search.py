@@ -36,7 +36,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
-from _folds import fold_arguments, fold_data  # noqa: E402
+from _folds import cut_scores, fold_arguments, fold_data  # noqa: E402
 
 SEEDS = (0, 1, 2, 3, 4)
 
@@ -67,11 +67,6 @@ def main():
         s = score_both([f.groups for f in frames], groups)
         return s["T=2/3"].f1, s["T=1"].f1
 
-    def scored(frames, probs, cut23, cut1):
-        """[T=2/3 on its cut, T=1 on its cut, T=2/3 on the T=1 cut]."""
-        g = sweep_cuts(frames, probs, sorted({cut23, cut1}))
-        return [both(frames, g[cut23])[0], both(frames, g[cut1])[1], both(frames, g[cut1])[0]]
-
     res = {}          # (fold, label) -> (validation, test)
     averaged = []
     for k in range(1, 6):
@@ -86,7 +81,7 @@ def main():
             det.fit(tr, va, cache=cache)
             cut = (det.thresholds_["2/3"], det.thresholds_["1"])
             pv, pt = det.frame_probabilities(val, cache), det.frame_probabilities(test, cache)
-            res[(k, label)] = (scored(val, pv, *cut), scored(test, pt, *cut))
+            res[(k, label)] = (cut_scores(val, pv, *cut), cut_scores(test, pt, *cut))
             if label.startswith("put forward"):
                 seed_probs.append((det.frame_probabilities(va, cache), pt))
         # the five seeds' probabilities averaged, the cuts tuned on the pooled validation frames
@@ -94,7 +89,7 @@ def main():
         mean_test = [np.mean(z, axis=0) for z in zip(*(b for _, b in seed_probs))]
         table = {t: dict(zip(("2/3", "1"), both(va, g))) for t, g in sweep_cuts(va, pool, THRESHOLDS).items()}
         cut = [_pick(table, T, 0.5) for T in ("2/3", "1")]   # AffinityDetector.tune's rule: ties nearest 0.5
-        averaged.append(scored(test, mean_test, *cut))
+        averaged.append(cut_scores(test, mean_test, *cut))
         print(f"fold {k} done", file=sys.stderr, flush=True)
 
     def mean(rows):

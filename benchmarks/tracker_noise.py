@@ -164,23 +164,23 @@ def main():
             results["noisy"][f"{tau}/{w}"] = row
             line("AR(1)", f"{tau:g}", w, row)
     if args.folds:
-        results["folds"] = fold_rows(cp, dense, where, windows, score)
+        results["folds"] = fold_rows(dense, where, windows, score)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
     return 0
 
 
-def fold_rows(cp, dense, where, windows, score) -> dict:
+def fold_rows(dense, where, windows, score) -> dict:
     """``--folds``: ``{"detector/W": {"validation": [..], "test": [..]}}``, means of the five folds."""
+    from _folds import fold_data
+
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
     from ospace_lib.baselines.gcff import GCFF
-    from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments import beyond as B
     from ospace_lib.experiments.splits import part_frames, split_parts
     from ospace_lib.reference import FIXED_GCFF
 
-    data = {n: load_dataset(n) for n in B.ALL_DATASETS}
-    data["CocktailParty"] = cp
+    data, cp, _ = fold_data("CocktailParty")
     frames = {w: (cp.frames if w == 1 else [averaged_frame(f, dense, where[f.timestamp], w) for f in cp.frames])
               for w in windows}
     cache = FeatureCache()
