@@ -275,9 +275,8 @@ class GroupTracker:
             return self.observe(where, ids, [g for g in groups if len(g) >= 2])
         det = self.detector.predict(xy, yaw, T=self.T)
         if self.margin:
-            return self.observe_affinity(getattr(frame, "timestamp", None), ids, det.extras["affinity"])
-        return self.observe(getattr(frame, "timestamp", None), ids,
-                            [tuple(ids[p] for p in g) for g in det.groups])
+            return self.observe_affinity(where, ids, det.extras["affinity"])
+        return self.observe(where, ids, [tuple(ids[p] for p in g) for g in det.groups])
 
     def observe_affinity(self, timestamp, ids, affinity) -> TrackedFrame:
         """Track one frame from the wrapped detector's pair probabilities ``affinity``
