@@ -40,7 +40,7 @@ def flip_frame(frame, extent, flip):
         yaw = np.pi - yaw
     if fy:
         yaw = -yaw
-    return frame.replace(xy=flip_extent_point(frame.xy, extent, flip), yaw=yaw)
+    return frame.replace(xy=flip_extent_point(frame.xy, extent, flip), yaw=yaw, check_units=False)
 
 
 def flip_array(a, flip):

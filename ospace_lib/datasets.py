@@ -123,11 +123,12 @@ class Frame:
             return []
         return [g for g in self.groups if len(g) >= 2]
 
-    def replace(self, **changes) -> "Frame":
-        """A copy of the frame with some fields changed."""
+    def replace(self, *, check_units: bool = True, **changes) -> "Frame":
+        """A copy of the frame with some fields changed (``check_units``: as for the
+        constructor; ``False`` where the change cannot alter the units, a shift or a flip)."""
         kw = dict(timestamp=self.timestamp, ids=self.ids, xy=self.xy, yaw=self.yaw, groups=self.groups)
         kw.update(changes)
-        return Frame(**kw)
+        return Frame(**kw, check_units=check_units)
 
     def group_labels(self) -> np.ndarray:
         """Per-person group index (position in ``groups``), -1 for people in no group.

@@ -100,7 +100,7 @@ class GroupDetector(Detector):
         """Frames moved onto the detector's grid (identity unless scene-centred)."""
         if not self.scene_centred:
             return list(frames)
-        return [f.replace(xy=f.xy + o) for f, o in zip(frames, self._offsets(frames))]
+        return [f.replace(xy=f.xy + o, check_units=False) for f, o in zip(frames, self._offsets(frames))]
 
     def to_canvas_points(self, frames, points) -> list:
         """Per-frame points (P, 2) in room coordinates moved like :meth:`to_canvas`."""
@@ -163,7 +163,7 @@ class GroupDetector(Detector):
         """
         from .datasets import Frame
 
-        f = Frame(timestamp=0, ids=np.arange(len(yaw)), xy=xy, yaw=yaw)
+        f = Frame(timestamp=0, ids=np.arange(len(yaw)), xy=xy, yaw=yaw, check_units=False)  # predict checked them
         hms, props = self.predict_outputs([f], room)
         hm = hms[0]
         (g,) = self.to_canvas([f])

@@ -158,6 +158,28 @@ def test_frame_checks_the_raw_orientations_before_wrapping():
         Frame(timestamp=3, ids=[1, 2, 3], xy=XY * 100, yaw=deg, check_units=False)
 
 
+def test_replace_checks_units_unless_told_the_change_keeps_them():
+    f = Frame(timestamp=3, ids=[1, 2, 3], xy=XY, yaw=YAW)
+    with pytest.warns(UnitsWarning, match=rf"^frame 3: {CM}"):
+        f.replace(xy=XY * 100)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        moved = f.replace(xy=XY * 100, check_units=False)   # a shift or a flip: units already checked
+    assert np.array_equal(moved.xy, XY * 100) and moved.ids.tolist() == [1, 2, 3]
+
+
+def test_a_scene_centred_detector_checks_units_once_a_frame():
+    # predict checks at the boundary; moving the frame onto the detector's grid must not
+    # check (and warn) again
+    import ospace_lib
+
+    det = ospace_lib.pretrained("anyroom")
+    assert det.scene_centred
+    with pytest.warns(UnitsWarning) as rec:
+        det.predict(XY, np.degrees(YAW).round())
+    assert [w.category for w in rec] == [UnitsWarning]
+
+
 def test_every_detector_warns_through_the_same_check():
     xy_cm, yaw_deg = XY * 100, np.degrees(YAW).round()
     gcff = GCFF(stride=0.7, mdl=3.0)
