@@ -47,7 +47,8 @@ its authors kept for their first fold: dyad 16, 64; context 64, 128; dense 512, 
 dropout 0.13; L2 1e-7). The reference drew a random architecture per run and kept, per
 fold, the best of many runs of up to 600 epochs; here the learning rate is ten times
 higher (1e-3 instead of 1e-4) and training stops after at most 40 epochs, so that a fold
-trains in about a minute on two CPU cores (``benchmarks/bench_dante.py``).
+trains within a minute on one CPU core (``benchmarks/bench_dante.py``: 24 s for DANTE's
+first fold of Cocktail Party).
 """
 
 from __future__ import annotations
