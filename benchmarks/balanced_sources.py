@@ -21,9 +21,10 @@ About a minute for the four variants on one core. Measured on the AMD machine
     pairs     mean      0.824 / 0.527    0.839/0.307     0.682/0.403  0.926/0.706  0.850/0.690
     balanced  mean      0.795 / 0.519    0.717/0.257     0.694/0.409  0.918/0.726  0.851/0.684
 
-No variant is above the put-forward recipe at both T: the mean-of-datasets cut lifts
-Cocktail Party at T=2/3 (its T=2/3 cut falls to 0.20 without it) and costs it at T=1
-(0.70), and equal weights cost Cocktail Party at both. Not put forward.
+No variant is above the put-forward recipe at both T. With Cocktail Party left out, the
+mean-of-datasets rule moves its cuts from 0.40 / 0.50 to 0.20 / 0.70, which lifts Cocktail
+Party at T=2/3 and costs it at T=1; equal weights cost Cocktail Party at both. Not put
+forward.
 """
 
 import argparse
