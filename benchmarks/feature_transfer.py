@@ -1,0 +1,128 @@
+"""Which pair features carry over to a room the pair model never saw?
+
+The trees may learn a dataset's conventions through features that tell the datasets apart
+rather than the geometry of a conversation: the number of people in the frame (6 in
+Cocktail Party, up to 18 in SALSA) or the distance ranks. This script trains the
+put-forward recipe (every other dataset's training frames and the synthetic scenes, cut
+tuned on their pooled validation frames) without some features, or with the trees held
+monotone where the geometry says which way a feature must push (farther apart, or
+proposals farther apart, never more likely together; together in a GCFF setting never
+less likely), and scores each left-out room zero-shot: the leave-one-dataset-out mean
+over the four datasets, the criterion every training variant is chosen by.
+
+    python benchmarks/feature_transfer.py [--json out.json]
+
+About 30 s a variant and seed on one core. The pairs are cut from every pair's probability of the
+frame (the detector's neighbourhood split leaves the partitions the same wherever no pair
+of people over 6 m apart scores above the cut), so the first row is the put-forward model.
+
+Measured on the AMD machine, zero-shot F1 T=2/3 / T=1, mean of the four datasets:
+
+    variant                                 seed 0           seeds 1, 2         mean of the three
+    every feature (put forward)             0.805 / 0.549    0.795 / 0.538, 0.796 / 0.553   0.799 / 0.547
+    without n_people                        0.815 / 0.555    0.790 / 0.555, 0.793 / 0.563   0.799 / 0.558
+    without absolute distance               0.812 / 0.551    0.800 / 0.545, 0.793 / 0.538   0.802 / 0.545
+    without n_people and ranks              0.788 / 0.551
+    every feature, monotone                 0.807 / 0.538
+    without n_people and ranks, monotone    0.797 / 0.558
+
+The trees' seed alone (early stopping's held-out pairs) moves the mean by up to 0.010 at
+T=2/3 and 0.015 at T=1, more than any variant moves it over three seeds: no feature is
+the dataset's fingerprint that costs the model its new rooms, and none is dropped.
+"""
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+DECREASING = ("distance", "distance_over_nearest") + tuple(f"proposal_gap_{s}" for s in (0.5, 0.7, 0.9))
+
+
+def variants(features):
+    """``{name: (columns kept, monotone constraint of each kept column)}``."""
+    every = list(features)
+    drop = lambda *names: [f for f in every if f not in names]
+    mono = lambda cols: [(-1 if f in DECREASING else 1 if f.startswith("gcff_") else 0) for f in cols]
+    out = {
+        "every feature (put forward)": every,
+        "without n_people": drop("n_people"),
+        "without n_people and ranks": drop("n_people", "rank_min", "rank_max"),
+        "without absolute distance": drop("distance"),
+    }
+    out = {k: (v, None) for k, v in out.items()}
+    out["every feature, monotone"] = (every, mono(every))
+    cols = drop("n_people", "rank_min", "rank_max")
+    out["without n_people and ranks, monotone"] = (cols, mono(cols))
+    return out
+
+
+def main():
+    import numpy as np
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    from ospace_lib.beyond.adapt import sweep_cuts
+    from ospace_lib.beyond.affinity import FEATURES, THRESHOLDS, AffinityDetector, FeatureCache, pair_targets
+    from ospace_lib.datasets import load_dataset
+    from ospace_lib.experiments import beyond as B
+    from ospace_lib.metrics import score_both
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="the trees' seeds (the mean is printed)")
+    ap.add_argument("--variants", nargs="+", default=None, help="names of the variants to run (default all)")
+    args = ap.parse_args()
+    data = {n: load_dataset(n) for n in B.ALL_DATASETS}
+    cache = FeatureCache()
+    ref = AffinityDetector(seed=0)
+    X_of = lambda f: ref._features(f, cache)
+
+    def best_cut(frames, probs):
+        groups = sweep_cuts(frames, probs, THRESHOLDS)
+        out = {}
+        for T in ("2/3", "1"):
+            sc = {t: score_both([f.groups for f in frames], g)[f"T={T}"].f1 for t, g in groups.items()}
+            out[T] = max(sc, key=lambda t: (round(sc[t], 9), -abs(t - 0.5)))
+        return out
+
+    rows = []
+    print(f"{'variant':<40}{'LODO zero-shot mean':>22}   per dataset (T=2/3 / T=1)")
+    for name, (cols, mono) in variants(FEATURES).items():
+        if args.variants and name not in args.variants:
+            continue
+        t0 = time.time()
+        idx = [FEATURES.index(c) for c in cols]
+        f1 = {}
+        for (left, names), seed in ((ln, s) for s in args.seeds for ln in B.LODO.items()):
+            kept = [n for n in B.ALL_DATASETS if n not in names]
+            tr, va = B._pair_training(data, kept)
+            tr = [f for f in tr if f.n_people >= 2]
+            X = np.vstack([X_of(f)[:, idx] for f in tr])
+            y = np.concatenate([pair_targets(f) for f in tr])
+            clf = HistGradientBoostingClassifier(max_iter=ref.max_iter, learning_rate=ref.learning_rate,
+                                                 random_state=seed, monotonic_cst=mono).fit(X, y)
+            prob = lambda frames: [clf.predict_proba(X_of(f)[:, idx])[:, 1] if f.n_people >= 2 else np.zeros(0)
+                                   for f in frames]
+            cut = best_cut(va, prob(va))
+            for n in names:
+                fr = list(data[n].frames)
+                p = prob(fr)
+                f1.setdefault(n, []).append([score_both([f.groups for f in fr], sweep_cuts(fr, p, [cut[T]])[float(cut[T])])[f"T={T}"].f1
+                         for T in ("2/3", "1")])
+        f1 = {n: np.mean(v, axis=0).tolist() for n, v in f1.items()}   # over the seeds
+        mean = np.mean(list(f1.values()), axis=0)
+        rows.append({"variant": name, "seeds": args.seeds, "lodo_zero_shot": mean.tolist(), "per_dataset": f1, "seconds": time.time() - t0})
+        print(f"{name:<40}{mean[0]:>13.3f} / {mean[1]:.3f}   "
+              + " ".join(f"{v[0]:.3f}/{v[1]:.3f}" for v in f1.values()), flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
