@@ -27,8 +27,8 @@ Measured on the AMD machine, zero-shot F1 T=2/3 / T=1, mean of the four datasets
     without n_people and ranks, monotone    0.797 / 0.558
 
 The trees' seed alone (early stopping's held-out pairs) moves the mean by up to 0.010 at
-T=2/3 and 0.015 at T=1, more than any variant moves it over three seeds: no feature is
-the dataset's fingerprint that costs the model its new rooms, and none is dropped.
+T=2/3 and 0.015 at T=1. Over three seeds the best variant, without the number of people,
+ties at T=2/3 and gains 0.011 at T=1: not a gain at both T, so no feature is dropped.
 """
 
 import argparse
