@@ -10,7 +10,7 @@ proposals farther apart, never more likely together; together in a GCFF setting 
 less likely), and scores each left-out room zero-shot: the leave-one-dataset-out mean
 over the four datasets, the criterion every training variant is chosen by.
 
-    python benchmarks/feature_transfer.py [--json out.json]
+    python benchmarks/feature_transfer.py [--seeds 0 1 2] [--ensemble] [--variants NAME ...] [--json out.json]
 
 About 30 s a variant and seed on one core. The pairs are cut from every pair's probability of the
 frame (the detector's neighbourhood split leaves the partitions the same wherever no pair
@@ -29,6 +29,8 @@ Measured on the AMD machine, zero-shot F1 T=2/3 / T=1, mean of the four datasets
 The trees' seed alone (early stopping's held-out pairs) moves the mean by up to 0.010 at
 T=2/3 and 0.015 at T=1. Over three seeds the best variant, without the number of people,
 ties at T=2/3 and gains 0.011 at T=1: not a gain at both T, so no feature is dropped.
+Nor does averaging the seeds' probabilities help (``--seeds 0 1 2 3 4 --ensemble``): every
+feature 0.794 / 0.537, without the number of people 0.802 / 0.554.
 """
 
 import argparse
@@ -75,6 +77,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--json", default=None)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="the trees' seeds (the mean is printed)")
+    ap.add_argument("--ensemble", action="store_true", help="one model: the seeds' probabilities averaged")
     ap.add_argument("--variants", nargs="+", default=None, help="names of the variants to run (default all)")
     args = ap.parse_args()
     data = {n: load_dataset(n) for n in B.ALL_DATASETS}
@@ -98,25 +101,29 @@ def main():
         t0 = time.time()
         idx = [FEATURES.index(c) for c in cols]
         f1 = {}
-        for (left, names), seed in ((ln, s) for s in args.seeds for ln in B.LODO.items()):
+        for left, names in B.LODO.items():
             kept = [n for n in B.ALL_DATASETS if n not in names]
             tr, va = B._pair_training(data, kept)
             tr = [f for f in tr if f.n_people >= 2]
             X = np.vstack([X_of(f)[:, idx] for f in tr])
             y = np.concatenate([pair_targets(f) for f in tr])
-            clf = HistGradientBoostingClassifier(max_iter=ref.max_iter, learning_rate=ref.learning_rate,
-                                                 random_state=seed, monotonic_cst=mono).fit(X, y)
-            prob = lambda frames: [clf.predict_proba(X_of(f)[:, idx])[:, 1] if f.n_people >= 2 else np.zeros(0)
-                                   for f in frames]
-            cut = best_cut(va, prob(va))
-            for n in names:
-                fr = list(data[n].frames)
-                p = prob(fr)
-                f1.setdefault(n, []).append([score_both([f.groups for f in fr], sweep_cuts(fr, p, [cut[T]])[float(cut[T])])[f"T={T}"].f1
-                         for T in ("2/3", "1")])
+            clfs = [HistGradientBoostingClassifier(max_iter=ref.max_iter, learning_rate=ref.learning_rate,
+                                                   random_state=seed, monotonic_cst=mono).fit(X, y)
+                    for seed in args.seeds]
+            # one model a seed, or (--ensemble) one model whose probability is their mean
+            for members in ([clfs] if args.ensemble else [[c] for c in clfs]):
+                def prob(frames):
+                    return [np.mean([c.predict_proba(X_of(f)[:, idx])[:, 1] for c in members], axis=0)
+                            if f.n_people >= 2 else np.zeros(0) for f in frames]
+                cut = best_cut(va, prob(va))
+                for n in names:
+                    fr = list(data[n].frames)
+                    g = sweep_cuts(fr, prob(fr), sorted({cut["2/3"], cut["1"]}))
+                    f1.setdefault(n, []).append([score_both([f.groups for f in fr], g[float(cut[T])])[f"T={T}"].f1
+                                                 for T in ("2/3", "1")])
         f1 = {n: np.mean(v, axis=0).tolist() for n, v in f1.items()}   # over the seeds
         mean = np.mean(list(f1.values()), axis=0)
-        rows.append({"variant": name, "seeds": args.seeds, "lodo_zero_shot": mean.tolist(), "per_dataset": f1, "seconds": time.time() - t0})
+        rows.append({"variant": name, "seeds": args.seeds, "ensemble": args.ensemble, "lodo_zero_shot": mean.tolist(), "per_dataset": f1, "seconds": time.time() - t0})
         print(f"{name:<40}{mean[0]:>13.3f} / {mean[1]:.3f}   "
               + " ".join(f"{v[0]:.3f}/{v[1]:.3f}" for v in f1.values()), flush=True)
     if args.json:
