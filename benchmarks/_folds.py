@@ -38,3 +38,50 @@ def cut_scores(frames, probabilities, cut23: float, cut1: float) -> list:
     truth = [f.groups for f in frames]
     a, b = score_both(truth, g[cut23]), score_both(truth, g[cut1])
     return [a["T=2/3"].f1, b["T=1"].f1, b["T=2/3"].f1]
+
+
+# ------------------------------------------------------------------ leave one dataset out
+
+def best_cuts(validation: list, probabilities: list, mean_of_sets: bool = False) -> dict:
+    """Each T's cut ``{T: cut}`` with the best validation F1 (ties to the cut nearest 0.5).
+
+    ``validation`` and ``probabilities``: lists of frame lists and of their pair
+    probabilities, one a source (dataset). Scored on their frames pooled, or with
+    ``mean_of_sets`` as the mean of each source's F1."""
+    from ospace_lib.beyond.adapt import sweep_cuts
+    from ospace_lib.beyond.affinity import THRESHOLDS
+    from ospace_lib.metrics import score_both
+
+    sets = list(zip(validation, probabilities))
+    if not mean_of_sets:
+        sets = [(sum(validation, []), sum(probabilities, []))]
+    table = {T: {float(t): 0.0 for t in THRESHOLDS} for T in ("2/3", "1")}
+    for frames, probs in sets:
+        for t, groups in sweep_cuts(frames, probs, THRESHOLDS).items():
+            s = score_both([f.groups for f in frames], groups)
+            for T in table:
+                table[T][t] += s[f"T={T}"].f1 / len(sets)
+    return {T: max(sc, key=lambda t: (round(sc[t], 9), -abs(t - 0.5))) for T, sc in table.items()}
+
+
+def lodo_scores(data: dict, fit) -> dict:
+    """Leave-one-dataset-out zero-shot F1 ``{dataset: [T=2/3, T=1]}`` of the rooms left out.
+
+    ``fit(kept)`` trains on the datasets named in ``kept`` and returns a list of models,
+    each ``(probabilities, cuts)``: a function from frames to their pair probabilities and
+    ``{T: cut}``. With several models the F1 is their mean."""
+    import numpy as np
+
+    from ospace_lib.beyond.adapt import sweep_cuts
+    from ospace_lib.experiments import beyond as B
+    from ospace_lib.metrics import score_both
+
+    f1 = {}
+    for names in B.LODO.values():
+        for probabilities, cuts in fit([n for n in B.ALL_DATASETS if n not in names]):
+            for n in names:
+                frames = list(data[n].frames)
+                g = sweep_cuts(frames, probabilities(frames), sorted(set(cuts.values())))
+                f1.setdefault(n, []).append([score_both([f.groups for f in frames], g[cuts[T]])[f"T={T}"].f1
+                                             for T in ("2/3", "1")])
+    return {n: np.mean(v, axis=0).tolist() for n, v in f1.items()}

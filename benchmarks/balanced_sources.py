@@ -42,11 +42,10 @@ def main():
     import numpy as np
     from sklearn.ensemble import HistGradientBoostingClassifier
 
-    from ospace_lib.beyond.affinity import THRESHOLDS, AffinityDetector, FeatureCache, _Forest, pair_targets
-    from ospace_lib.beyond.adapt import sweep_cuts
+    from _folds import best_cuts, lodo_scores
+    from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache, pair_targets
     from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments import beyond as B
-    from ospace_lib.metrics import score_both
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--json", default=None)
@@ -59,55 +58,41 @@ def main():
         sources["scenes"] = (B._scenes(), [])
         det = AffinityDetector(seed=0)
         X, y, w = [], [], []
-        for name, (tr, _) in sources.items():
+        for tr, _ in sources.values():
             tr = [f for f in tr if f.n_people >= 2]
             Xs = np.vstack([det._features(f, cache) for f in tr])
             X.append(Xs)
             y.append(np.concatenate([pair_targets(f) for f in tr]))
             w.append(np.full(len(Xs), 1.0 / len(Xs) if weights == "balanced" else 1.0))
         X, y, w = np.vstack(X), np.concatenate(y), np.concatenate(w)
-        w = w * len(w) / w.sum()
-        det.classifier_ = HistGradientBoostingClassifier(max_iter=det.max_iter, learning_rate=det.learning_rate,
-                                                         random_state=det.seed).fit(X, y, sample_weight=w)
-        det._forest = _Forest.from_classifier(det.classifier_)
-        det.calibration_ = None
-        det.history = {}
-        if cut == "pooled":
-            det.tune([f for n in kept for f in sources[n][1]], cache)
-        else:  # the best mean over the datasets of each one's validation F1
-            table = {"2/3": {t: 0.0 for t in THRESHOLDS}, "1": {t: 0.0 for t in THRESHOLDS}}
-            for n in kept:
-                va = sources[n][1]
-                groups = sweep_cuts(va, det.frame_probabilities(va, cache), THRESHOLDS)
-                for t in THRESHOLDS:
-                    s = score_both([f.groups for f in va], groups[t])
-                    for T in table:
-                        table[T][t] += s[f"T={T}"].f1 / len(kept)
-            for T, sc in table.items():
-                det.thresholds_[T] = float(max(sc, key=lambda t: (round(sc[t], 9), -abs(t - 0.5))))
-        return det
+        clf = HistGradientBoostingClassifier(max_iter=det.max_iter, learning_rate=det.learning_rate,
+                                             random_state=det.seed).fit(X, y, sample_weight=w * len(w) / w.sum())
+
+        def prob(frames):
+            return [clf.predict_proba(det._features(f, cache))[:, 1] if f.n_people >= 2 else np.zeros(0)
+                    for f in frames]
+
+        va = [sources[n][1] for n in kept]
+        return [(prob, best_cuts(va, [prob(v) for v in va], mean_of_sets=cut == "mean"))]
 
     rows = []
     print(f"{'weights':<10}{'cut':<8}{'LODO zero-shot mean':>22}   per dataset (T=2/3 / T=1)   cuts")
     for weights, cut in (("pairs", "pooled"), ("balanced", "pooled"), ("pairs", "mean"), ("balanced", "mean")):
         t = time.time()
-        f1, cuts = {}, {}
-        for left, names in B.LODO.items():
-            kept = [n for n in B.ALL_DATASETS if n not in names]
-            det = fit(kept, weights, cut)
-            cuts[left] = dict(det.thresholds_)
-            for n in names:
-                ds = data[n]
-                probs = det.frame_probabilities(ds.frames, cache)
-                f1[n] = [score_both([f.groups for f in ds.frames],
-                                    det.predict_frames(ds.frames, T=T, probabilities=probs))[f"T={T}"].f1
-                         for T in ("2/3", "1")]
+        cuts = []   # each left-out room's cuts, in LODO's order
+
+        def fit_keeping_cuts(kept):
+            models = fit(kept, weights, cut)
+            cuts.append(models[0][1])
+            return models
+
+        f1 = lodo_scores(data, fit_keeping_cuts)
         mean = np.mean(list(f1.values()), axis=0)
         rows.append({"weights": weights, "cut": cut, "lodo_zero_shot": mean.tolist(), "per_dataset": f1,
                      "cuts": cuts, "seconds": time.time() - t})
         print(f"{weights:<10}{cut:<8}{mean[0]:>13.3f} / {mean[1]:.3f}   "
               + " ".join(f"{v[0]:.3f}/{v[1]:.3f}" for v in f1.values()) + "   "
-              + " ".join(f"{c['2/3']:.2f}/{c['1']:.2f}" for c in cuts.values()), flush=True)
+              + " ".join(f"{c['2/3']:.2f}/{c['1']:.2f}" for c in cuts), flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
     return 0

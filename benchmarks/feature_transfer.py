@@ -68,11 +68,10 @@ def main():
     import numpy as np
     from sklearn.ensemble import HistGradientBoostingClassifier
 
-    from ospace_lib.beyond.adapt import sweep_cuts
-    from ospace_lib.beyond.affinity import FEATURES, THRESHOLDS, AffinityDetector, FeatureCache, pair_targets
+    from _folds import best_cuts, lodo_scores
+    from ospace_lib.beyond.affinity import FEATURES, AffinityDetector, FeatureCache, pair_targets
     from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments import beyond as B
-    from ospace_lib.metrics import score_both
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--json", default=None)
@@ -85,14 +84,6 @@ def main():
     ref = AffinityDetector(seed=0)
     X_of = lambda f: ref._features(f, cache)
 
-    def best_cut(frames, probs):
-        groups = sweep_cuts(frames, probs, THRESHOLDS)
-        out = {}
-        for T in ("2/3", "1"):
-            sc = {t: score_both([f.groups for f in frames], g)[f"T={T}"].f1 for t, g in groups.items()}
-            out[T] = max(sc, key=lambda t: (round(sc[t], 9), -abs(t - 0.5)))
-        return out
-
     rows = []
     print(f"{'variant':<40}{'LODO zero-shot mean':>22}   per dataset (T=2/3 / T=1)")
     for name, (cols, mono) in variants(FEATURES).items():
@@ -100,9 +91,8 @@ def main():
             continue
         t0 = time.time()
         idx = [FEATURES.index(c) for c in cols]
-        f1 = {}
-        for left, names in B.LODO.items():
-            kept = [n for n in B.ALL_DATASETS if n not in names]
+
+        def fit(kept):
             tr, va = B._pair_training(data, kept)
             tr = [f for f in tr if f.n_people >= 2]
             X = np.vstack([X_of(f)[:, idx] for f in tr])
@@ -110,18 +100,16 @@ def main():
             clfs = [HistGradientBoostingClassifier(max_iter=ref.max_iter, learning_rate=ref.learning_rate,
                                                    random_state=seed, monotonic_cst=mono).fit(X, y)
                     for seed in args.seeds]
+            models = []
             # one model a seed, or (--ensemble) one model whose probability is their mean
             for members in ([clfs] if args.ensemble else [[c] for c in clfs]):
-                def prob(frames):
+                def prob(frames, members=members):
                     return [np.mean([c.predict_proba(X_of(f)[:, idx])[:, 1] for c in members], axis=0)
                             if f.n_people >= 2 else np.zeros(0) for f in frames]
-                cut = best_cut(va, prob(va))
-                for n in names:
-                    fr = list(data[n].frames)
-                    g = sweep_cuts(fr, prob(fr), sorted({cut["2/3"], cut["1"]}))
-                    f1.setdefault(n, []).append([score_both([f.groups for f in fr], g[float(cut[T])])[f"T={T}"].f1
-                                                 for T in ("2/3", "1")])
-        f1 = {n: np.mean(v, axis=0).tolist() for n, v in f1.items()}   # over the seeds
+                models.append((prob, best_cuts([va], [prob(va)])))
+            return models
+
+        f1 = lodo_scores(data, fit)
         mean = np.mean(list(f1.values()), axis=0)
         rows.append({"variant": name, "seeds": args.seeds, "ensemble": args.ensemble, "lodo_zero_shot": mean.tolist(), "per_dataset": f1, "seconds": time.time() - t0})
         print(f"{name:<40}{mean[0]:>13.3f} / {mean[1]:.3f}   "
