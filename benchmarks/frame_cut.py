@@ -21,7 +21,8 @@ validation frames, these blocks included, which favours it; ``--blind`` tunes it
 them, ``--halves`` on one half of each block and scores the other); the test blocks are
 printed beside, not used to choose.
 
-    python benchmarks/frame_cut.py [--window 0.2] [--blind | --halves] [--json out.json]
+    python benchmarks/frame_cut.py [--window 0.2] [--blind | --halves] [--file NAME] [--protocol cv5|cv5-dante]
+                                   [--json out.json]
 
 About two minutes on one core (fifteen trainings). Measured on the AMD machine, F1 T=2/3 /
 T=1, means of the five folds, Cocktail Party's validation blocks then the test blocks:
@@ -42,7 +43,11 @@ rows favour the per-frame choice (the global cut never sees Cocktail Party's lin
 the choice partly reads back from the trees); --halves is the fair comparison, as
 ``fold_bounds.py`` makes it, and there the per-frame choice is not above the global cut at
 both T (+0.005 / -0.016 and -0.003 / -0.007). The test blocks gain (fold 3 most: 0.653 ->
-0.78 at T=2/3), but validation does not choose it, so it is not put forward.
+0.78 at T=2/3), but validation does not choose it, so it is not put forward. Under DANTE's
+protocol (``--protocol cv5-dante --halves``, window 0.2) it does not either: on the ``.mat``
+0.851 / 0.642 against 0.847 / 0.636 on validation (test 0.860 / 0.636 against
+0.855 / 0.603), on DANTE's file (``--file dsutils/CocktailParty``) 0.854 / 0.690 against
+0.878 / 0.713 (test 0.858 / 0.719 against 0.826 / 0.736).
 """
 
 import argparse
@@ -100,12 +105,16 @@ def main():
     ap.add_argument("--window", type=float, default=0.2, help="how far from the global cut a frame's cut may go")
     ap.add_argument("--blind", action="store_true",
                     help="tune the global cut without Cocktail Party's validation block, so neither rule has read it")
+    ap.add_argument("--file", default="CocktailParty", help="Cocktail Party's file (dsutils/CocktailParty: DANTE's)")
+    ap.add_argument("--protocol", choices=("cv5", "cv5-dante"), default="cv5")
     ap.add_argument("--halves", action="store_true",
                     help="judge on validation as fold_bounds.py does: cut tuned on one half of the block, scored on the other")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     t0 = time.time()
     data = {n: load_dataset(n) for n in B.ALL_DATASETS}
+    if args.file != "CocktailParty":
+        data["CocktailParty"] = load_dataset(args.file)
     cp = data["CocktailParty"]
     cache = FeatureCache()
     cuts = [float(t) for t in THRESHOLDS]
@@ -146,7 +155,7 @@ def main():
 
     rows = []
     for k in range(1, 6):
-        split = f"cv5-fold{k}"
+        split = f"{args.protocol}-fold{k}"
         tr, va = B._pair_training(data, cp_split=split)
         parts = split_parts(len(cp), split)
         block = part_frames(cp, parts["val"])
