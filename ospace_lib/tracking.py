@@ -151,7 +151,8 @@ class InputAverage:
             or the positions and orientations are not finite arrays of shapes (P, 2), (P,).
         """
         try:
-            xy, yaw = check_positions(xy, yaw, check_units=False)
+            # the raw input's units: the mean of orientations in degrees is in radians
+            xy, yaw = check_positions(xy, yaw, where=where)
             ids = check_ids(ids, len(xy))
         except ValueError as e:
             raise ValueError(f"{where or 'frame'}: {e}") from None
@@ -271,7 +272,9 @@ class GroupTracker:
         if self._online is not None:
             from .datasets import Frame
 
-            groups = self._online.update(Frame(timestamp=where, ids=ids, xy=xy, yaw=yaw, check_units=False))
+            # the units checked here (unless the average checked them), as predict checks them
+            groups = self._online.update(Frame(timestamp=where, ids=ids, xy=xy, yaw=yaw,
+                                               check_units=self._average is None))
             return self.observe(where, ids, [g for g in groups if len(g) >= 2])
         det = self.detector.predict(xy, yaw, T=self.T)
         if self.margin:

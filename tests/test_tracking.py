@@ -384,6 +384,20 @@ def test_calibrate_re_cuts_each_frame_from_the_frames_seen_so_far(load_named):
         GroupTracker(det, calibrate="yes")
 
 
+def test_calibrate_warns_of_units_as_the_plain_tracker_does():
+    import ospace_lib
+    from ospace_lib.validation import UnitsWarning
+
+    from types import SimpleNamespace
+
+    # a tracker's own frame, orientations in degrees (a Frame would have wrapped them)
+    frame = SimpleNamespace(timestamp=4, ids=[1, 2, 3], xy=np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.9]]),
+                            yaw=np.array([0.0, 180.0, 270.0]))
+    for kw in ({}, {"average": 3}, {"calibrate": True}, {"calibrate": True, "average": 3}):
+        with pytest.warns(UnitsWarning, match="degrees"):
+            GroupTracker(ospace_lib.pretrained(), **kw).update(frame)
+
+
 def test_the_cli_takes_calibrate(synthetic, tmp_path, capsys):
     out = tmp_path / "calibrated.jsonl"
     assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--calibrate",
