@@ -48,20 +48,20 @@ def best_cuts(validation: list, probabilities: list, mean_of_sets: bool = False)
     ``validation`` and ``probabilities``: lists of frame lists and of their pair
     probabilities, one a source (dataset). Scored on their frames pooled, or with
     ``mean_of_sets`` as the mean of each source's F1."""
-    from ospace_lib.beyond.adapt import sweep_cuts
+    from ospace_lib.beyond.adapt import _pick, sweep_cuts
     from ospace_lib.beyond.affinity import THRESHOLDS
     from ospace_lib.metrics import score_both
 
     sets = list(zip(validation, probabilities))
     if not mean_of_sets:
         sets = [(sum(validation, []), sum(probabilities, []))]
-    table = {T: {float(t): 0.0 for t in THRESHOLDS} for T in ("2/3", "1")}
+    table = {float(t): {"2/3": 0.0, "1": 0.0} for t in THRESHOLDS}
     for frames, probs in sets:
         for t, groups in sweep_cuts(frames, probs, THRESHOLDS).items():
             s = score_both([f.groups for f in frames], groups)
-            for T in table:
-                table[T][t] += s[f"T={T}"].f1 / len(sets)
-    return {T: max(sc, key=lambda t: (round(sc[t], 9), -abs(t - 0.5))) for T, sc in table.items()}
+            for T in table[t]:
+                table[t][T] += s[f"T={T}"].f1 / len(sets)
+    return {T: _pick(table, T, 0.5) for T in ("2/3", "1")}   # AffinityDetector.tune's ties
 
 
 def lodo_scores(data: dict, fit) -> dict:
