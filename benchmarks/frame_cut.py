@@ -61,8 +61,10 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
-def partition_rows(frame, prob, cuts, global_cut):
-    """One row of partition features for each cut (see the module docstring)."""
+def partition_rows(frame, prob, cuts):
+    """The partition of each cut of the frame's tree (one linkage run): its labels and a
+    row of features ``[cut, the rest of the module docstring's]`` (the distance from the
+    global cut is :func:`design`'s)."""
     import numpy as np
 
     from ospace_lib.beyond.linkage import cut_path, linkage_path
@@ -82,12 +84,25 @@ def partition_rows(frame, prob, cuts, global_cut):
         sizes = np.bincount(lab)
         above = heights[heights > t]
         below = heights[heights <= t]
-        rows.append([t, t - global_cut, n, (sizes >= 2).sum(), (sizes == 1).sum(), sizes.max(),
+        rows.append([t, n, (sizes >= 2).sum(), (sizes == 1).sum(), sizes.max(),
                      above.min() if len(above) else 1.0, below.max() if len(below) else 0.0,
                      inside.min() if len(inside) else 1.0, between.max() if len(between) else 0.0,
                      prob.mean()])
         labels.append(lab)
     return np.array(rows), labels
+
+
+def design(rows, t_index: int, global_cut: float):
+    """The regressor's columns: which T, the cut, its distance from that T's global cut,
+    the partition's features."""
+    import numpy as np
+
+    return np.c_[np.full(len(rows), t_index), rows[:, :1], rows[:, :1] - global_cut, rows[:, 1:]]
+
+
+def alternate_halves(frames, run: int = 8) -> list:
+    """``frames`` split into two halves of alternate runs of ``run`` frames."""
+    return [[f for i, f in enumerate(frames) if (i // run) % 2 == h] for h in (0, 1)]
 
 
 def main():
@@ -121,13 +136,13 @@ def main():
     Ts = ("2/3", "1")
 
     def per_frame_scores(frames, probs, det):
-        """Rows ``(T, partition features)`` of every (frame, T, cut) and, in the same order,
-        the frame's precision + recall at that T and cut."""
+        """Rows of every (frame, T, cut) for the regressor and, in the same order, the
+        frame's precision + recall at that T and cut."""
         X, y = [], []
         for f, p in zip(frames, probs):
-            for T in Ts:
-                rows, labs = partition_rows(f, p, cuts, det.thresholds_[T])
-                X.append(np.c_[np.full(len(rows), Ts.index(T)), rows])
+            rows, labs = partition_rows(f, p, cuts)
+            for t, T in enumerate(Ts):
+                X.append(design(rows, t, det.thresholds_[T]))
                 for lab in labs:
                     c = match_frame(f.groups, labels_to_groups(f.ids, lab), T)
                     y.append(c.precision + c.recall)
@@ -136,19 +151,20 @@ def main():
     def score(frames, probs, reg, g):
         """F1 of ``frames`` at each T: the global cut ``g[T]`` and the per-frame choice."""
         truth = [f.groups for f in frames]
+        parts = [partition_rows(f, p, cuts) if f.n_people >= 2 else None for f, p in zip(frames, probs)]
         out = {}
-        for T in Ts:
+        for t, T in enumerate(Ts):
             chosen, glob = [], []
-            for f, p in zip(frames, probs):
-                if f.n_people < 2:
+            for f, part in zip(frames, parts):
+                if part is None:
                     chosen.append([])
                     glob.append([])
                     continue
-                R, labs = partition_rows(f, p, cuts, g[T])
-                pred = reg.predict(np.c_[np.full(len(R), Ts.index(T)), R])
+                rows, labs = part
+                pred = reg.predict(design(rows, t, g[T]))
                 pred[np.abs(np.array(cuts) - g[T]) > args.window + 1e-9] = -np.inf
                 chosen.append(labels_to_groups(f.ids, labs[int(np.argmax(pred))]))
-                glob.append(labels_to_groups(f.ids, partition_rows(f, p, [g[T]], g[T])[1][0]))
+                glob.append(labels_to_groups(f.ids, labs[cuts.index(g[T])]))
             out[f"global T={T}"] = score_both(truth, glob)[f"T={T}"].f1
             out[f"per-frame T={T}"] = score_both(truth, chosen)[f"T={T}"].f1
         return out
@@ -164,7 +180,7 @@ def main():
         det = AffinityDetector(seed=0).fit(tr, others if args.halves or args.blind else va, cache=cache)
         # cross-fitted probabilities of the real training frames: alternate runs of 8 frames
         real = B._pooled(data, cp_split=split)[0]
-        halves = [[f for i, f in enumerate(real) if (i // 8) % 2 == h] for h in (0, 1)]
+        halves = alternate_halves(real)
         Xtr, ytr = [], []
         for h in (0, 1):
             other = AffinityDetector(seed=0).fit(halves[1 - h] + B._scenes(), cache=cache)
@@ -179,7 +195,7 @@ def main():
         if args.halves:
             # the global cut tuned on the other datasets' validation frames and one half of the
             # block (alternate runs of 8 frames), both rules scored on the other half, both ways
-            sides = [[f for i, f in enumerate(block) if (i // 8) % 2 == h] for h in (0, 1)]
+            sides = alternate_halves(block)
             got = []
             for h in (0, 1):
                 det.tune(others + sides[h], cache)
