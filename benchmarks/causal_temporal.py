@@ -84,12 +84,11 @@ def temporal_features(dense, index, frame, W: int, step: int, models, ids=None) 
 def main() -> int:
     from sklearn.ensemble import HistGradientBoostingClassifier
 
-    from ospace_lib.beyond.affinity import GCFF_GRID, THRESHOLDS, _gcff_models, average_link, pair_features, pair_targets
+    from _folds import best_cuts, cut_scores
+    from ospace_lib.beyond.affinity import GCFF_GRID, _gcff_models, pair_features, pair_targets
     from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments.beyond import ALL_DATASETS, _pooled, _scenes
     from ospace_lib.experiments.splits import part_frames, split_parts
-    from ospace_lib.groups import labels_to_groups
-    from ospace_lib.metrics import score_both
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, nargs="+", default=[3.0, 10.0])
@@ -155,18 +154,11 @@ def main() -> int:
             clf = HistGradientBoostingClassifier(max_iter=200, learning_rate=0.1, random_state=0).fit(X, y)
             parts = split_parts(len(cp), split)
             te, cpva = part_frames(cp, parts["test"]), part_frames(cp, parts["val"])
-            prob = {id(f): clf.predict_proba(feats(f, W))[:, 1] if f.n_people >= 2 else np.zeros(0) for f in va + te}
-
-            def cut(frames, thr):
-                return [labels_to_groups(f.ids, average_link(f.n_people, prob[id(f)], thr)) for f in frames]
-
-            row = []
-            for T in ("2/3", "1"):
-                sc = {t: score_both([f.groups for f in va], cut(va, t))[f"T={T}"].f1 for t in THRESHOLDS}
-                thr = max(sc, key=lambda t: (round(sc[t], 9), -abs(t - 0.5)))
-                row += [score_both([f.groups for f in cpva], cut(cpva, thr))[f"T={T}"].f1,
-                        score_both([f.groups for f in te], cut(te, thr))[f"T={T}"].f1]
-            row.append(score_both([f.groups for f in te], cut(te, thr))["T=2/3"].f1)  # one detection: T=1's cut
+            probs = lambda frames: [clf.predict_proba(feats(f, W))[:, 1] if f.n_people >= 2 else np.zeros(0)
+                                    for f in frames]
+            cut = best_cuts([va], [probs(va)])       # each T's cut on the pooled validation frames
+            v, t = cut_scores(cpva, probs(cpva), cut["2/3"], cut["1"]), cut_scores(te, probs(te), cut["2/3"], cut["1"])
+            row = [v[0], t[0], v[1], t[1], t[2]]     # t[2]: T=2/3 on the T=1 cut (one detection)
             rows.append(row)
         r = np.mean(rows, axis=0)
         name = "single frame" if W == 0 else f"causal-temporal, past {W / 15:g} s"
