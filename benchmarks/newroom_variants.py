@@ -13,7 +13,9 @@ would see them (0.2 m and 30 degrees, 5 seeded draws; :mod:`ospace_lib.experimen
 
 Variants: ``scenesN`` (N synthetic scenes, seed 1), ``scenesN+noisy`` (also one copy of
 every real training frame with 0.1 m / 15 degree noise, seed 2), ``scenesN+noisy2``
-(0.2 m / 30 degrees). About a minute a variant on the 2-core CPU.
+(0.2 m / 30 degrees), ``scenesN+headsS`` (the scenes drawn with an orientation noise of S
+radians instead of the committed 0.35; ``scene_variants.py`` varies the scenes further).
+About a minute a variant on the 2-core CPU.
 """
 
 import argparse
@@ -27,6 +29,9 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
+_SCENES = {}    # the same scene objects for every room left out, so the FeatureCache holds them
+
+
 def training(data, names, variant):
     import numpy as np
 
@@ -35,6 +40,15 @@ def training(data, names, variant):
 
     n = int(variant.split("+")[0].removeprefix("scenes"))
     tr, va = B._pair_training(data, names, scenes=n)
+    heads = [v for v in variant.split("+") if v.startswith("heads")]
+    if heads:     # the scenes drawn with another orientation noise (radians)
+        from dataclasses import replace
+
+        from ospace_lib.beyond.scenes import SceneConfig, make_scenes
+
+        real = B._pooled(data, names)[0]
+        config = replace(SceneConfig(), orientation_noise=float(heads[0].removeprefix("heads")))
+        tr = real + _SCENES.setdefault(config, make_scenes(n, seed=B.SCENES_SEED, config=config))
     if "+noisy" in variant:
         sigma, deg = (0.2, 30) if variant.endswith("noisy2") else (0.1, 15)
         rng = np.random.default_rng(2)
