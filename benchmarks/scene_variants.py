@@ -41,6 +41,8 @@ seeds 0, 1, 2 (each seed's mean in brackets):
     more people alone (loners 0-6, walkers 0-4)     0.772 / 0.516
     shorter arcs (0.3 to 1)                         0.789 / 0.529
     more side by side (p 0.4)                       0.779 / 0.529
+    half 0.35 rad, half 1.0 rad (200 in all)        0.796 / 0.583
+    200 at 0.35 rad and 200 at 1.0 rad              0.822 / 0.616  (0.816/0.607, 0.827/0.625, 0.822/0.617)
 
 Only the scenes' orientation noise moves the mean beyond the seeds' spread: the less the
 scenes' heads say, the better the model carries over, up to a plateau from 0.8 rad on
@@ -67,6 +69,17 @@ The checks of 1.0 rad against the committed scenes (seed 0):
   labelled frames recalibrate it, the model with the less trusted heads does worse
   (Cocktail Party at k = 10: 0.755 / 0.487 against 0.848 / 0.603). The k = 10 target stays at
   6 of 8 cells (Seq2 at T=1 now met, Seq1 at T=1 now missed).
+
+The mixtures do the same (``--newroom``, seed 0): 400 scenes, 200 at each noise, give
+zero-shot 0.816 / 0.607 on every frame but adapted on k = 10 frames 0.769 / 0.575 (the k = 10
+target at 5 of 8 cells); half and half, 0.787 / 0.584 and 0.749 / 0.561.
+
+Nor do the other adaptations of ``newroom_bounds.py`` (section 2, run with the 1.0 rad
+scenes in place of the committed ones) recover it at k = 10: the leave-one-frame-out choice
+0.771 / 0.579, twenty more trees 0.756 / 0.554, the tuned GCFF column 0.769 / 0.583. Its
+section 1 says where: on Cocktail Party the best cut of the scored frames would give
+0.845 / 0.631 after adapting on 10 frames, but the cut those 10 frames choose gives
+0.755 / 0.487.
 
 So the scenes' orientation noise trades the adapted detector for the zero-shot one. By the
 leave-one-dataset-out mean alone it would be chosen; with the adaptation it loses, and
@@ -102,7 +115,25 @@ def variants() -> dict:
         "more people alone (loners 0-6, walkers 0-4)": {"loners": (0, 6), "walkers": (0, 4)},
         "shorter arcs (0.3 to 1)": {"arc": (0.3, 1.0)},
         "more side by side (p 0.4)": {"p_side_by_side": 0.4},
+        # mixtures: a list of field changes, the scenes split evenly between them (seeds 1, 2, ...)
+        "half 0.35 rad, half 1.0 rad": [{}, {"orientation_noise": 1.0}],
+        "200 at 0.35 rad and 200 at 1.0 rad": [{}, {"orientation_noise": 1.0}, "double"],
     }
+
+
+def draw_scenes(changes) -> list:
+    """The scenes of a variant: :data:`~ospace_lib.experiments.beyond.SYNTHETIC_SCENES` scenes
+    of one configuration (a dict of field changes), or a mixture (a list of them, split evenly,
+    the i-th drawn with seed ``SCENES_SEED + i``; ``"double"`` in the list: that many of each)."""
+    from ospace_lib.beyond.scenes import SceneConfig, make_scenes
+    from ospace_lib.experiments import beyond as B
+
+    if isinstance(changes, dict):
+        return make_scenes(B.SYNTHETIC_SCENES, seed=B.SCENES_SEED, config=replace(SceneConfig(), **changes))
+    parts = [c for c in changes if isinstance(c, dict)]
+    n = B.SYNTHETIC_SCENES if "double" in changes else B.SYNTHETIC_SCENES // len(parts)
+    return [f for i, c in enumerate(parts)
+            for f in make_scenes(n, seed=B.SCENES_SEED + i, config=replace(SceneConfig(), **c))]
 
 
 def main():
@@ -110,7 +141,6 @@ def main():
 
     from _folds import best_cuts, lodo_scores
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
-    from ospace_lib.beyond.scenes import SceneConfig, make_scenes
     from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments import beyond as B
 
@@ -129,7 +159,7 @@ def main():
         if args.variants and name not in args.variants:
             continue
         t0 = time.time()
-        scenes = make_scenes(B.SYNTHETIC_SCENES, seed=B.SCENES_SEED, config=replace(SceneConfig(), **changes))
+        scenes = draw_scenes(changes)
 
         def fit_one(kept, seed, scenes=scenes):
             tr, va = B._pooled(data, kept)
@@ -142,7 +172,7 @@ def main():
         mean_by_set = {n: np.mean([s[n] for s in per_seed], axis=0).tolist() for n in per_seed[0]}
         means = [np.mean(list(s.values()), axis=0) for s in per_seed]
         mean = np.mean(means, axis=0)
-        rows.append({"variant": name, "changes": {k: list(v) if isinstance(v, tuple) else v for k, v in changes.items()},
+        rows.append({"variant": name, "changes": changes,
                      "seeds": args.seeds, "lodo_zero_shot": mean.tolist(),
                      "per_seed": [m.tolist() for m in means], "per_dataset": mean_by_set,
                      "seconds": time.time() - t0})
@@ -151,8 +181,7 @@ def main():
               + " ".join(f"{v[0]:.3f}/{v[1]:.3f}" for v in mean_by_set.values()), flush=True)
     chosen = {name: changes for name, changes in variants().items()
               if name == "committed scenes" or not args.variants or name in args.variants}
-    scenes = {name: make_scenes(B.SYNTHETIC_SCENES, seed=B.SCENES_SEED, config=replace(SceneConfig(), **changes))
-              for name, changes in chosen.items()}
+    scenes = {name: draw_scenes(changes) for name, changes in chosen.items()}
     extra = {}
     if args.known_room:
         extra["known_room"] = known_room(data, scenes, cache)
