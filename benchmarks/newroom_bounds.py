@@ -52,7 +52,10 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
 Not a test: on the 2-core CPU, sections 1 and 2 with ``--validation`` take about half an hour
 (three trainings, then the adaptations' leave-one-frame-out loops); the others a few minutes each.
 
-    python benchmarks/newroom_bounds.py [--sections 1,2,3,4,5] [--validation] [--json out.json]
+    python benchmarks/newroom_bounds.py [--sections 1,2,3,4,5] [--validation] [--scene-orientation-noise S] [--json out.json]
+
+``--scene-orientation-noise S`` trains every detector with the synthetic scenes drawn with
+that orientation noise (radians) instead of the committed 0.35 (``scene_variants.py``).
 """
 
 import argparse
@@ -270,8 +273,18 @@ def main():
     ap.add_argument("--sections", default="1,2,3,4,5")
     ap.add_argument("--json", default=None)
     ap.add_argument("--validation", action="store_true")
+    ap.add_argument("--scene-orientation-noise", type=float, default=None,
+                    help="train with synthetic scenes of this orientation noise (rad) instead of the committed ones")
     args = ap.parse_args()
     sections = {int(x) for x in args.sections.split(",")}
+    if args.scene_orientation_noise is not None:
+        from dataclasses import replace
+
+        from ospace_lib.beyond.scenes import SceneConfig, make_scenes
+        from ospace_lib.experiments import beyond as B
+
+        config = replace(SceneConfig(), orientation_noise=args.scene_orientation_noise)
+        B._SCENES[B.SYNTHETIC_SCENES] = make_scenes(B.SYNTHETIC_SCENES, seed=B.SCENES_SEED, config=config)
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     cache = FeatureCache()

@@ -74,8 +74,8 @@ The mixtures do the same (``--newroom``, seed 0): 400 scenes, 200 at each noise,
 zero-shot 0.816 / 0.607 on every frame but adapted on k = 10 frames 0.769 / 0.575 (the k = 10
 target at 5 of 8 cells); half and half, 0.787 / 0.584 and 0.749 / 0.561.
 
-Nor do the other adaptations of ``newroom_bounds.py`` (section 2, run with the 1.0 rad
-scenes in place of the committed ones) recover it at k = 10: the leave-one-frame-out choice
+Nor do the other adaptations of ``newroom_bounds.py`` (section 2, with
+``--scene-orientation-noise 1.0``) recover it at k = 10: the leave-one-frame-out choice
 0.771 / 0.579, twenty more trees 0.756 / 0.554, the tuned GCFF column 0.769 / 0.583. Its
 section 1 says where: on Cocktail Party the best cut of the scored frames would give
 0.845 / 0.631 after adapting on 10 frames, but the cut those 10 frames choose gives
