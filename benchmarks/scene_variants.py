@@ -81,6 +81,13 @@ section 1 says where: on Cocktail Party the best cut of the scored frames would 
 0.845 / 0.631 after adapting on 10 frames, but the cut those 10 frames choose gives
 0.755 / 0.487.
 
+Nor is the ranking of pairs any better: with each room's best cut of the scored frames in
+hindsight (``newroom_bounds.py`` section 1, zero-shot) the committed scenes give a mean of
+0.823 / 0.632 and the 1.0 rad scenes 0.809 / 0.630. The noisy heads move where the trained
+cut falls in each room, closer to Cocktail Party's and Seq2's best cut, not how well the
+probabilities order the pairs: a calibration in disguise, which is what adapting a
+detector on a room's frames redoes anyway.
+
 So the scenes' orientation noise trades the adapted detector for the zero-shot one. By the
 leave-one-dataset-out mean alone it would be chosen; with the adaptation it loses, and
 the committed recipe keeps 0.35 rad until a variant wins both.
