@@ -40,6 +40,30 @@ def cut_scores(frames, probabilities, cut23: float, cut1: float) -> list:
     return [a["T=2/3"].f1, b["T=1"].f1, b["T=2/3"].f1]
 
 
+def fold_scores(ds, protocol: str, fit, cache=None) -> dict:
+    """Each detector ``fit(split)`` returns (``{label: AffinityDetector}``) for each of the
+    five folds of ``protocol`` (``cv5`` or ``cv5-dante``) over ``ds``, scored on the fold's
+    Cocktail Party validation frames and on its test block at the detector's own cuts:
+    ``{label: {"validation": mean, "test": mean, "test_folds": [...]}}``, each score as
+    :func:`cut_scores` gives it (the means over the five folds)."""
+    import numpy as np
+
+    from ospace_lib.experiments.splits import part_frames, split_parts
+
+    rows = {}
+    for k in range(1, 6):
+        split = f"{protocol}-fold{k}"
+        p = split_parts(len(ds), split)
+        val, test = part_frames(ds, p["val"]), list(ds.frames[p["test"]])
+        for label, det in fit(split).items():
+            cut = (det.thresholds_["2/3"], det.thresholds_["1"])
+            rows.setdefault(label, []).append((cut_scores(val, det.frame_probabilities(val, cache), *cut),
+                                               cut_scores(test, det.frame_probabilities(test, cache), *cut)))
+    return {label: {"validation": np.mean([a for a, _ in r], axis=0).tolist(),
+                    "test": np.mean([b for _, b in r], axis=0).tolist(), "test_folds": [b for _, b in r]}
+            for label, r in rows.items()}
+
+
 # ------------------------------------------------------------------ leave one dataset out
 
 def best_cuts(validation: list, probabilities: list, mean_of_sets: bool = False) -> dict:

@@ -38,8 +38,6 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-import numpy as np  # noqa: E402
-
 
 def tracked_copies(dense, annotated_index, train_frames, offsets):
     """For each annotated training frame, the tracked frames ``offsets`` away (both sides)
@@ -66,12 +64,11 @@ def main():
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
 
-    from _folds import cut_scores, fold_data
+    from _folds import fold_data, fold_scores
 
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
     from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments import beyond as B
-    from ospace_lib.experiments.splits import part_frames, split_parts
 
     data, ds, _ = fold_data("CocktailParty")
     dense = load_dataset("CocktailParty", annotated_only=False).frames
@@ -81,11 +78,7 @@ def main():
 
     out = {}
     for proto in args.protocols.split(","):
-        rows = {}
-        for k in range(1, 6):
-            split = f"{proto}-fold{k}"
-            p = split_parts(len(ds), split)
-            val, test = part_frames(ds, p["val"]), list(ds.frames[p["test"]])
+        def fit(split):
             tr, va = B._pair_training(data, cp_split=split)
             cp_train = B._parts(ds, split)[0]
             variants = {"put forward": tr}
@@ -93,24 +86,20 @@ def main():
                 copies = tracked_copies(dense, annotated_index, cp_train, offs)
                 reps = 2 * len(offs)   # copies each frame can get (fewer where people enter or leave)
                 variants.setdefault(f"control: Cocktail Party training frames x{reps + 1}", tr + cp_train * reps)
-                variants[f"tracked copies at +-{','.join(map(str, offs))} ({len(copies)})"] = tr + copies
-            for label, frames in variants.items():
-                det = AffinityDetector().fit(frames, va, cache=cache)
-                cut = (det.thresholds_["2/3"], det.thresholds_["1"])
-                pv, pt = det.frame_probabilities(val, cache), det.frame_probabilities(test, cache)
-                rows.setdefault(label.split(" (")[0], []).append((cut_scores(val, pv, *cut), cut_scores(test, pt, *cut)))
-            print(f"{proto} fold {k} done", file=sys.stderr, flush=True)
+                variants[f"tracked copies at +-{','.join(map(str, offs))}"] = tr + copies
+            print(f"{split}: " + ", ".join(f"{len(v)} training frames" for v in variants.values()),
+                  file=sys.stderr, flush=True)
+            return {label: AffinityDetector().fit(frames, va, cache=cache) for label, frames in variants.items()}
+
+        rows = fold_scores(ds, proto, fit, cache)
         print(f"\n.mat, protocol {proto}; mean of five folds, F1 T=2/3 / T=1 (each T on its own cut | "
               "one detection)\n")
         print("| training | validation | validation, one detection | test | test, one detection |")
         print("|---|---|---|---|---|")
         fmt = lambda m: f"{m[0]:.3f} / {m[1]:.3f} | {m[2]:.3f} / {m[1]:.3f}"  # noqa: E731
-        out[proto] = {}
+        out[proto] = rows
         for label, r in rows.items():
-            v, t = np.mean([a for a, _ in r], axis=0), np.mean([b for _, b in r], axis=0)
-            out[proto][label] = {"validation": v.tolist(), "test": t.tolist(),
-                                 "test_folds": [b for _, b in r]}
-            print(f"| {label} | {fmt(v)} | {fmt(t)} |", flush=True)
+            print(f"| {label} | {fmt(r['validation'])} | {fmt(r['test'])} |", flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1))
     return 0

@@ -73,13 +73,10 @@ def between(head, body):
 
 
 def main():
-    import numpy as np
-
-    from _folds import cut_scores, fold_data
+    from _folds import fold_data, fold_scores
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
     from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments import beyond as B
-    from ospace_lib.experiments.splits import part_frames, split_parts
     from ospace_lib.metrics import score_both
 
     ap = argparse.ArgumentParser()
@@ -94,26 +91,17 @@ def main():
     fmt = lambda m: f"{m[0]:.3f} / {m[1]:.3f}, one detection {m[2]:.3f} / {m[1]:.3f}"  # noqa: E731
     out = {}
     for file in args.files.split(","):
-        base, ds, data = fold_data(file)
+        _, ds, data = fold_data(file)
         variants = {"SALSA head (put forward)": data, "SALSA body": dict(data, SALSA=body),
                     "SALSA between": dict(data, SALSA=mid)}
         for proto in args.protocols.split(","):
-            rows = {}
-            for k in range(1, 6):
-                split = f"{proto}-fold{k}"
-                p = split_parts(len(ds), split)
-                val, test = part_frames(ds, p["val"]), list(ds.frames[p["test"]])
-                for label, d in variants.items():
-                    det = AffinityDetector().fit(*B._pair_training(d, cp_split=split), cache=cache)
-                    cut = (det.thresholds_["2/3"], det.thresholds_["1"])
-                    pv, pt = det.frame_probabilities(val, cache), det.frame_probabilities(test, cache)
-                    rows.setdefault(label, []).append((cut_scores(val, pv, *cut), cut_scores(test, pt, *cut)))
+            rows = fold_scores(ds, proto, lambda split: {
+                label: AffinityDetector().fit(*B._pair_training(d, cp_split=split), cache=cache)
+                for label, d in variants.items()}, cache)
             print(f"\n{file}, protocol {proto}: mean of five folds, F1 T=2/3 / T=1")
-            out[f"{file} {proto}"] = {}
+            out[f"{file} {proto}"] = rows
             for label, r in rows.items():
-                v, t = np.mean([a for a, _ in r], axis=0), np.mean([b for _, b in r], axis=0)
-                out[f"{file} {proto}"][label] = {"validation": v.tolist(), "test": t.tolist()}
-                print(f"  {label:<26} validation {fmt(v)}   test {fmt(t)}", flush=True)
+                print(f"  {label:<26} validation {fmt(r['validation'])}   test {fmt(r['test'])}", flush=True)
 
     if not args.no_lodo:
         data = {n: load_dataset(n) for n in B.ALL_DATASETS}

@@ -203,11 +203,11 @@ def known_room(data, scenes, cache) -> dict:
     """Cocktail Party's folds and the paper's test frames, each variant's scenes in training."""
     import numpy as np
 
-    from _folds import cut_scores, fold_data
+    from _folds import fold_data, fold_scores
     from ospace_lib.beyond.affinity import AffinityDetector
     from ospace_lib.experiments import beyond as B
     from ospace_lib.experiments.robustness import perturbed_sets
-    from ospace_lib.experiments.splits import part_frames, split_parts
+    from ospace_lib.experiments.splits import split_parts
     from ospace_lib.metrics import score_both
 
     out = {}
@@ -215,22 +215,15 @@ def known_room(data, scenes, cache) -> dict:
     for file in ("CocktailParty", "dsutils/CocktailParty"):
         _, ds, fdata = fold_data(file)
         for proto in ("cv5", "cv5-dante"):
-            rows = {}
-            for k in range(1, 6):
-                split = f"{proto}-fold{k}"
-                p = split_parts(len(ds), split)
-                val, test = part_frames(ds, p["val"]), list(ds.frames[p["test"]])
+            def fit(split):
                 tr, va = B._pooled(fdata, cp_split=split)
-                for name, sc in scenes.items():
-                    det = AffinityDetector().fit(tr + sc, va, cache=cache)
-                    cut = (det.thresholds_["2/3"], det.thresholds_["1"])
-                    rows.setdefault(name, []).append((cut_scores(val, det.frame_probabilities(val, cache), *cut),
-                                                      cut_scores(test, det.frame_probabilities(test, cache), *cut)))
+                return {name: AffinityDetector().fit(tr + sc, va, cache=cache) for name, sc in scenes.items()}
+
+            rows = fold_scores(ds, proto, fit, cache)
             print(f"\n{file}, protocol {proto}: mean of five folds, F1 T=2/3 / T=1")
             for name, r in rows.items():
-                v, t = np.mean([a for a, _ in r], axis=0), np.mean([b for _, b in r], axis=0)
-                out[f"{file} {proto} {name}"] = {"validation": v.tolist(), "test": t.tolist()}
-                print(f"  {name:<40} validation {fmt(v)}   test {fmt(t)}", flush=True)
+                out[f"{file} {proto} {name}"] = r
+                print(f"  {name:<40} validation {fmt(r['validation'])}   test {fmt(r['test'])}", flush=True)
     cp = data["CocktailParty"]
     test = list(cp.frames[split_parts(len(cp), "seq80")["test"]])
     conditions = ((0.0, 0, 0.0), (0.1, 15, 0.0), (0.2, 30, 0.0))
