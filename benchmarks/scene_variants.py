@@ -86,7 +86,12 @@ hindsight (``newroom_bounds.py`` section 1, zero-shot) the committed scenes give
 0.823 / 0.632 and the 1.0 rad scenes 0.809 / 0.630. The noisy heads move where the trained
 cut falls in each room, closer to Cocktail Party's and Seq2's best cut, not how well the
 probabilities order the pairs: a calibration in disguise, which is what adapting a
-detector on a room's frames redoes anyway.
+detector on a room's frames redoes anyway. One thing it does change: after adapting on
+10 frames, the best cut in hindsight of the 1.0 rad detector is at least GCFF tuned on the
+same 10 frames in all eight cells (Seq1 0.650 / 0.381 against 0.645 / 0.338, Seq2
+0.920 / 0.837 against 0.868 / 0.781), where the committed detector's is not in two (Seq1
+0.644 at T=2/3, Seq2 0.773 at T=1). With it the k = 10 target is a matter of choosing the
+cut from the 10 frames, which ``adapt`` does not do well enough (Seq1: 0.608 / 0.326).
 
 So the scenes' orientation noise trades the adapted detector for the zero-shot one. By the
 leave-one-dataset-out mean alone it would be chosen; with the adaptation it loses, and
