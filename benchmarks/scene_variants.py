@@ -19,10 +19,10 @@ variants against the committed scenes (seed 0), reported and not used to choose:
   (validation, then test; each T on its own cut, and one detection: T=2/3 on the T=1
   cut) under both protocols and on both files, and the paper's test frames, clean and
   with 0.1 m / 15 degrees and 0.2 m / 30 degrees of noise (the report's five draws).
-  About 12 min for two variants.
+  A few minutes a variant.
 * ``--newroom``: ``make reproduce``'s new-room protocol (zero-shot, label-free, adapted on
   k = 5, 10, 20 frames, beside GCFF tuned on the same frames), its report table printed.
-  About 4 min a variant.
+  About 2 min a variant.
 
 Measured on the AMD machine, leave-one-dataset-out zero-shot F1 T=2/3 / T=1, the mean of
 seeds 0, 1, 2 (each seed's mean in brackets):
