@@ -79,7 +79,12 @@ Nor do the other adaptations of ``newroom_bounds.py`` (section 2, with
 0.771 / 0.579, twenty more trees 0.756 / 0.554, the tuned GCFF column 0.769 / 0.583. Its
 section 1 says where: on Cocktail Party the best cut of the scored frames would give
 0.845 / 0.631 after adapting on 10 frames, but the cut those 10 frames choose gives
-0.755 / 0.487.
+0.755 / 0.487. Why: on those 10 frames the 1.0 rad detector's F1 is flat from cut 0.4 to
+0.7 (0.95 / 0.70), the per-room calibration gains about one group on them and puts the
+best cut at the plateau's far end (0.97 / 0.72 at 0.7), and on the scored frames 0.7 gives
+0.75 / 0.50 against 0.84 / 0.63 at 0.3. Ten frames of six people cannot tell those cuts
+apart; the committed detector's curve on them is no steeper, and its choice (0.15) happens
+to suit the later frames.
 
 Nor is the ranking of pairs any better: with each room's best cut of the scored frames in
 hindsight (``newroom_bounds.py`` section 1, zero-shot) the committed scenes give a mean of
