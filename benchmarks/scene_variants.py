@@ -83,8 +83,8 @@ section 1 says where: on Cocktail Party the best cut of the scored frames would 
 0.7 (0.95 / 0.70), the per-room calibration gains about one group on them and puts the
 best cut at the plateau's far end (0.97 / 0.72 at 0.7), and on the scored frames 0.7 gives
 0.75 / 0.50 against 0.84 / 0.63 at 0.3. Ten frames of six people cannot tell those cuts
-apart; the committed detector's curve on them is no steeper, and its choice (0.15) happens
-to suit the later frames.
+apart: the committed detector's curve on them is as flat (0.95 / 0.75 from 0.2 to 0.4), and
+the cut that scores best on them (0.15, 0.97 / 0.77) happens to suit the later frames.
 
 Nor is the ranking of pairs any better: with each room's best cut of the scored frames in
 hindsight (``newroom_bounds.py`` section 1, zero-shot) the committed scenes give a mean of
