@@ -168,6 +168,9 @@ def main():
     ap.add_argument("--newroom", action="store_true", help="also the new-room protocol's table")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
+    unknown = sorted(set(args.variants or ()) - set(variants()))
+    if unknown:
+        ap.error(f"unknown variant(s) {unknown}; choose from {list(variants())}")
     data = {n: load_dataset(n) for n in B.ALL_DATASETS}
     cache = FeatureCache()
     rows = []
