@@ -48,6 +48,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -84,6 +85,7 @@ def rescaled(frames, reference: float, per: str) -> list:
 def main():
     import numpy as np
 
+    from _folds import lodo_scores
     from ospace_lib.beyond.adapt import sweep_cuts
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
     from ospace_lib.datasets import load_dataset
@@ -101,38 +103,37 @@ def main():
     cuts = sorted(set(AffinityDetector.CUTS))
     out = {"reference": args.reference, "salsa_step": args.salsa_step}
 
-    def scored(n):
-        frames = list(data[n].frames)
-        return frames[::args.salsa_step] if n == "SALSA" else frames
+    # the rooms as scored: every frame, SALSA's every --salsa-step-th
+    scored = {n: replace(ds, frames=list(ds.frames)[::args.salsa_step]) if n == "SALSA" else ds
+              for n, ds in data.items()}
 
     def f1(truth, groups, T):
         return score_both(truth, groups)[f"T={T}"].f1
 
     # the put-forward recipe, and (2) the same with every room rescaled
     rules = {"put forward": None, "rescaled, one factor a room": "room", "rescaled, one factor a frame": "frame"}
-    rows = {}
+    rows, put_forward = {}, {}    # put_forward: each room's detector trained without it, for --sweep
     print(f"{'rule':<32}{'LODO zero-shot mean':>22}   per dataset (T=2/3 / T=1)")
     for name, per in rules.items():
         t0 = time.time()
-        res = {}
-        for names in B.LODO.values():
-            kept = [n for n in B.ALL_DATASETS if n not in names]
+
+        def fit(kept, per=per):
             tr, va = B._pair_training(data, kept)
             if per is not None:
-                real = B._pooled(data, kept)[0]
-                scenes = tr[len(real):]
                 tr, va = [], []
                 for n in kept:
                     a, b = B._parts(data[n], "seq80")
                     tr, va = tr + rescaled(a, args.reference, per), va + rescaled(b, args.reference, per)
-                tr = tr + rescaled(scenes, args.reference, "frame")
+                tr = tr + rescaled(B._scenes(), args.reference, "frame")
             det = AffinityDetector(seed=0).fit(tr, va, cache=cache)
-            for n in names:
-                frames = scored(n)
-                fr = frames if per is None else rescaled(frames, args.reference, per)
-                p = det.frame_probabilities(fr, cache)
-                truth = [f.groups for f in frames]
-                res[n] = [f1(truth, det.predict_frames(fr, T=T, probabilities=p), T) for T in ("2/3", "1")]
+            if per is None:
+                put_forward.update({n: det for n in B.ALL_DATASETS if n not in kept})
+            # the room left out rescaled from its own unlabelled positions, as in training
+            prob = lambda frames: det.frame_probabilities(  # noqa: E731
+                frames if per is None else rescaled(frames, args.reference, per), cache)
+            return [(prob, det.thresholds_)]
+
+        res = lodo_scores(scored, fit)
         mean = np.mean(list(res.values()), axis=0)
         rows[name] = {"lodo_zero_shot": mean.tolist(), "per_dataset": res, "seconds": time.time() - t0}
         print(f"{name:<32}{mean[0]:>13.3f} / {mean[1]:.3f}   "
@@ -142,20 +143,17 @@ def main():
     if args.sweep:
         print("\nscale in hindsight: s, own cuts, best cut (T=2/3 / T=1)")
         sweep = {}
-        for names in B.LODO.values():
-            kept = [n for n in B.ALL_DATASETS if n not in names]
-            det = AffinityDetector(seed=0).fit(*B._pair_training(data, kept), cache=cache)
-            for n in names:
-                frames = scored(n)
-                truth = [f.groups for f in frames]
-                for s in SCALES:
-                    fr = [f.replace(xy=f.xy * s, check_units=False) for f in frames]
-                    p = det.frame_probabilities(fr)
-                    g = sweep_cuts(fr, p, cuts)
-                    best = [max(f1(truth, g[c], T) for c in cuts) for T in ("2/3", "1")]
-                    own = [f1(truth, g[det.thresholds_[T]], T) for T in ("2/3", "1")]
-                    sweep.setdefault(n, []).append({"s": s, "own_cuts": own, "best_cut": best})
-                    print(f"  {n:<18} s={s:.2f}  {own[0]:.3f} / {own[1]:.3f}   {best[0]:.3f} / {best[1]:.3f}", flush=True)
+        for n, det in put_forward.items():
+            frames = list(scored[n].frames)
+            truth = [f.groups for f in frames]
+            for s in SCALES:
+                fr = [f.replace(xy=f.xy * s, check_units=False) for f in frames]
+                p = det.frame_probabilities(fr)
+                g = sweep_cuts(fr, p, cuts)
+                best = [max(f1(truth, g[c], T) for c in cuts) for T in ("2/3", "1")]
+                own = [f1(truth, g[det.thresholds_[T]], T) for T in ("2/3", "1")]
+                sweep.setdefault(n, []).append({"s": s, "own_cuts": own, "best_cut": best})
+                print(f"  {n:<18} s={s:.2f}  {own[0]:.3f} / {own[1]:.3f}   {best[0]:.3f} / {best[1]:.3f}", flush=True)
         for key in ("own_cuts", "best_cut"):
             at1 = np.mean([[r[key] for r in v if r["s"] == 1.0][0] for v in sweep.values()], axis=0)
             best = np.mean([np.max([r[key] for r in v], axis=0) for v in sweep.values()], axis=0)

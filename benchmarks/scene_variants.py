@@ -156,7 +156,7 @@ def draw_scenes(changes) -> list:
 def main():
     import numpy as np
 
-    from _folds import best_cuts, lodo_scores
+    from _folds import lodo_scores
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
     from ospace_lib.datasets import load_dataset
     from ospace_lib.experiments import beyond as B
@@ -183,9 +183,8 @@ def main():
 
         def fit_one(kept, seed, scenes=scenes):
             tr, va = B._pooled(data, kept)
-            det = AffinityDetector(seed=seed).fit(tr + scenes, va, cache=cache)
-            prob = lambda frames: det.frame_probabilities(frames, cache)  # noqa: E731
-            return prob, best_cuts([va], [prob(va)])
+            det = AffinityDetector(seed=seed).fit(tr + scenes, va, cache=cache)   # cuts tuned on va
+            return (lambda frames: det.frame_probabilities(frames, cache)), det.thresholds_
 
         # one seed at a time (lodo_scores would average the F1 of a fit's models), to print the spread
         per_seed = [lodo_scores(data, lambda kept, seed=seed: [fit_one(kept, seed)]) for seed in args.seeds]
