@@ -48,7 +48,9 @@ def training(data, names, variant):
 
         real = B._pooled(data, names)[0]
         config = replace(SceneConfig(), orientation_noise=float(heads[0].removeprefix("heads")))
-        tr = real + _SCENES.setdefault(config, make_scenes(n, seed=B.SCENES_SEED, config=config))
+        if (n, config) not in _SCENES:
+            _SCENES[n, config] = make_scenes(n, seed=B.SCENES_SEED, config=config)
+        tr = real + _SCENES[n, config]
     if "+noisy" in variant:
         sigma, deg = (0.2, 30) if variant.endswith("noisy2") else (0.1, 15)
         rng = np.random.default_rng(2)
