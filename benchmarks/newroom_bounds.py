@@ -277,20 +277,18 @@ def main():
                     help="train with synthetic scenes of this orientation noise (rad) instead of the committed ones")
     args = ap.parse_args()
     sections = {int(x) for x in args.sections.split(",")}
+    scene_config = None
     if args.scene_orientation_noise is not None:
-        from dataclasses import replace
+        from ospace_lib.beyond.scenes import SceneConfig
 
-        from ospace_lib.beyond.scenes import SceneConfig, make_scenes
-        from ospace_lib.experiments import beyond as B
-
-        config = replace(SceneConfig(), orientation_noise=args.scene_orientation_noise)
-        B._SCENES[B.SYNTHETIC_SCENES] = make_scenes(B.SYNTHETIC_SCENES, seed=B.SCENES_SEED, config=config)
+        scene_config = SceneConfig(orientation_noise=args.scene_orientation_noise)
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     cache = FeatureCache()
     lodo = {}
     for left, names in LODO.items() if sections & {1, 2, 4, 5} else ():
-        det = AffinityDetector(seed=0).fit(*_pair_training(data, [n for n in ALL_DATASETS if n not in names]),
+        det = AffinityDetector(seed=0).fit(*_pair_training(data, [n for n in ALL_DATASETS if n not in names],
+                                                          scene_config=scene_config),
                                            cache=cache)
         lodo.update({n: det for n in names})
     out = {"hindsight": {}, "variants": {}, "noise": {}, "room_cut": {}, "online_cut": {}}

@@ -29,28 +29,17 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
-_SCENES = {}    # the same scene objects for every room left out, so the FeatureCache holds them
-
-
 def training(data, names, variant):
     import numpy as np
 
-    from ospace_lib.beyond.scenes import perturb_frame
+    from ospace_lib.beyond.scenes import SceneConfig, perturb_frame
     from ospace_lib.experiments import beyond as B
 
     n = int(variant.split("+")[0].removeprefix("scenes"))
-    tr, va = B._pair_training(data, names, scenes=n)
     heads = [v for v in variant.split("+") if v.startswith("heads")]
-    if heads:     # the scenes drawn with another orientation noise (radians)
-        from dataclasses import replace
-
-        from ospace_lib.beyond.scenes import SceneConfig, make_scenes
-
-        real = B._pooled(data, names)[0]
-        config = replace(SceneConfig(), orientation_noise=float(heads[0].removeprefix("heads")))
-        if (n, config) not in _SCENES:
-            _SCENES[n, config] = make_scenes(n, seed=B.SCENES_SEED, config=config)
-        tr = real + _SCENES[n, config]
+    # headsS: the scenes drawn with another orientation noise (radians)
+    config = SceneConfig(orientation_noise=float(heads[0].removeprefix("heads"))) if heads else None
+    tr, va = B._pair_training(data, names, scenes=n, scene_config=config)
     if "+noisy" in variant:
         sigma, deg = (0.2, 30) if variant.endswith("noisy2") else (0.1, 15)
         rng = np.random.default_rng(2)

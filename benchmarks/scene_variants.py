@@ -142,15 +142,15 @@ def draw_scenes(changes) -> list:
     """The scenes of a variant: :data:`~ospace_lib.experiments.beyond.SYNTHETIC_SCENES` scenes
     of one configuration (a dict of field changes), or a mixture (a list of them, split evenly,
     the i-th drawn with seed ``SCENES_SEED + i``; ``"double"`` in the list: that many of each)."""
-    from ospace_lib.beyond.scenes import SceneConfig, make_scenes
+    from ospace_lib.beyond.scenes import SceneConfig
     from ospace_lib.experiments import beyond as B
 
     if isinstance(changes, dict):
-        return make_scenes(B.SYNTHETIC_SCENES, seed=B.SCENES_SEED, config=replace(SceneConfig(), **changes))
+        return B._scenes(B.SYNTHETIC_SCENES, replace(SceneConfig(), **changes))
     parts = [c for c in changes if isinstance(c, dict)]
     n = B.SYNTHETIC_SCENES if "double" in changes else B.SYNTHETIC_SCENES // len(parts)
     return [f for i, c in enumerate(parts)
-            for f in make_scenes(n, seed=B.SCENES_SEED + i, config=replace(SceneConfig(), **c))]
+            for f in B._scenes(n, replace(SceneConfig(), **c), seed=B.SCENES_SEED + i)]
 
 
 def main():

@@ -105,21 +105,25 @@ def _pooled(data, names=ALL_DATASETS, cp_split="seq80"):
 _SCENES = {}
 
 
-def _scenes(n: int = SYNTHETIC_SCENES) -> list:
-    """The synthetic training scenes (the same frame objects every call, so a
-    FeatureCache computes their features once)."""
-    if n not in _SCENES:
-        from ..beyond.scenes import make_scenes
+def _scenes(n: int = SYNTHETIC_SCENES, config=None, seed: int = SCENES_SEED) -> list:
+    """``n`` synthetic training scenes (:class:`~ospace_lib.beyond.scenes.SceneConfig`
+    ``config``, default the committed one), the same frame objects every call, so a
+    FeatureCache computes their features once."""
+    from ..beyond.scenes import SceneConfig, make_scenes
 
-        _SCENES[n] = make_scenes(n, seed=SCENES_SEED)
-    return _SCENES[n]
+    key = (n, SceneConfig() if config is None else config, seed)
+    if key not in _SCENES:
+        _SCENES[key] = make_scenes(n, seed=seed, config=key[1])
+    return _SCENES[key]
 
 
-def _pair_training(data, names=ALL_DATASETS, cp_split="seq80", scenes: int = SYNTHETIC_SCENES):
+def _pair_training(data, names=ALL_DATASETS, cp_split="seq80", scenes: int = SYNTHETIC_SCENES,
+                   scene_config=None):
     """The put-forward pair model's training and validation frames: :func:`_pooled`'s,
-    the synthetic scenes appended to the training frames (validation stays real)."""
+    the synthetic scenes (``scene_config``, default the committed one) appended to the
+    training frames (validation stays real)."""
     tr, va = _pooled(data, names, cp_split)
-    return tr + (_scenes(scenes) if scenes else []), va
+    return tr + (_scenes(scenes, scene_config) if scenes else []), va
 
 
 def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
