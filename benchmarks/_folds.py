@@ -109,3 +109,25 @@ def lodo_scores(data: dict, fit) -> dict:
                 f1.setdefault(n, []).append([score_both([f.groups for f in frames], g[cuts[T]])[f"T={T}"].f1
                                              for T in ("2/3", "1")])
     return {n: np.mean(v, axis=0).tolist() for n, v in f1.items()}
+
+
+def lodo_detectors(data: dict, cache=None, scene_orientation_noise: float | None = None, seed: int = 0) -> dict:
+    """The detectors of the new-room protocol, ``{dataset: AffinityDetector}``: for each
+    room of :data:`~ospace_lib.experiments.beyond.LODO`, the put-forward recipe trained
+    without it (Coffee Break's two sequences share one). ``scene_orientation_noise``
+    (radians): the synthetic scenes drawn with that orientation noise instead of the
+    committed configuration's."""
+    from ospace_lib.beyond.affinity import AffinityDetector
+    from ospace_lib.experiments import beyond as B
+
+    config = None
+    if scene_orientation_noise is not None:
+        from ospace_lib.beyond.scenes import SceneConfig
+
+        config = SceneConfig(orientation_noise=scene_orientation_noise)
+    out = {}
+    for names in B.LODO.values():
+        kept = [n for n in B.ALL_DATASETS if n not in names]
+        det = AffinityDetector(seed=seed).fit(*B._pair_training(data, kept, scene_config=config), cache=cache)
+        out.update({n: det for n in names})
+    return out

@@ -265,9 +265,10 @@ def gcff_fallback(det, frames, test, cache, adapter=plain_adapter):
 
 
 def main():
+    from _folds import lodo_detectors
     from ospace_lib import load_dataset
-    from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
-    from ospace_lib.experiments.beyond import ALL_DATASETS, LODO, _pair_training
+    from ospace_lib.beyond.affinity import FeatureCache
+    from ospace_lib.experiments.beyond import ALL_DATASETS
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--sections", default="1,2,3,4,5")
@@ -277,20 +278,10 @@ def main():
                     help="train with synthetic scenes of this orientation noise (rad) instead of the committed ones")
     args = ap.parse_args()
     sections = {int(x) for x in args.sections.split(",")}
-    scene_config = None
-    if args.scene_orientation_noise is not None:
-        from ospace_lib.beyond.scenes import SceneConfig
-
-        scene_config = SceneConfig(orientation_noise=args.scene_orientation_noise)
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     cache = FeatureCache()
-    lodo = {}
-    for left, names in LODO.items() if sections & {1, 2, 4, 5} else ():
-        det = AffinityDetector(seed=0).fit(*_pair_training(data, [n for n in ALL_DATASETS if n not in names],
-                                                          scene_config=scene_config),
-                                           cache=cache)
-        lodo.update({n: det for n in names})
+    lodo = lodo_detectors(data, cache, args.scene_orientation_noise) if sections & {1, 2, 4, 5} else {}
     out = {"hindsight": {}, "variants": {}, "noise": {}, "room_cut": {}, "online_cut": {}}
 
     fmt = lambda v: f"{v[0]:.3f} / {v[1]:.3f}"  # noqa: E731
