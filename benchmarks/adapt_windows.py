@@ -24,7 +24,8 @@ the detectors ``make reproduce`` trains for the protocol (each room left out,
    same for ``adapt`` with its ties going to the lowest cut (section 1's second rule), and
    the means over the four datasets.
 
-Not a test: about 10 minutes on the 2-core CPU (three trainings, then the windows).
+Not a test: about 6 minutes on the 2-core CPU (three trainings, then the windows; the AMD
+machine, 5 min 33 s).
 
     python benchmarks/adapt_windows.py [--k 10] [--windows 24] [--sections 1,2]
                                        [--scene-orientation-noise S] [--json out.json]
