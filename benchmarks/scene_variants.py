@@ -41,6 +41,9 @@ seeds 0, 1, 2 (each seed's mean in brackets):
     more people alone (loners 0-6, walkers 0-4)     0.772 / 0.516
     shorter arcs (0.3 to 1)                         0.789 / 0.529
     more side by side (p 0.4)                       0.779 / 0.529
+    no quantised heads (p 0)                        0.791 / 0.534
+    more quantised heads (p 0.5)                    0.791 / 0.556
+    members placed less evenly (angle jitter 0.5)   0.801 / 0.555
     half 0.35 rad, half 1.0 rad (200 in all)        0.796 / 0.583
     200 at 0.35 rad and 200 at 1.0 rad              0.822 / 0.616  (0.816/0.607, 0.827/0.625, 0.822/0.617)
 
@@ -132,6 +135,9 @@ def variants() -> dict:
         "more people alone (loners 0-6, walkers 0-4)": {"loners": (0, 6), "walkers": (0, 4)},
         "shorter arcs (0.3 to 1)": {"arc": (0.3, 1.0)},
         "more side by side (p 0.4)": {"p_side_by_side": 0.4},
+        "no quantised heads (p 0)": {"p_quantised": 0.0},
+        "more quantised heads (p 0.5)": {"p_quantised": 0.5},
+        "members placed less evenly (angle jitter 0.5)": {"angle_jitter": 0.5},
         # mixtures: a list of field changes, the scenes split evenly between them (seeds 1, 2, ...)
         "half 0.35 rad, half 1.0 rad": [{}, {"orientation_noise": 1.0}],
         "200 at 0.35 rad and 200 at 1.0 rad": [{}, {"orientation_noise": 1.0}, "double"],
