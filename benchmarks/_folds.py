@@ -27,6 +27,14 @@ def fold_data(file: str):
     return data, ds, dict(data, CocktailParty=ds)
 
 
+def f1s(frames, groups) -> list:
+    """``[F1 at T=2/3, F1 at T=1]`` of ``groups`` (each frame's) against the frames' truth."""
+    from ospace_lib.metrics import score_both
+
+    s = score_both([f.groups for f in frames], groups)
+    return [s["T=2/3"].f1, s["T=1"].f1]
+
+
 def cut_scores(frames, probabilities, cut23: float, cut1: float) -> list:
     """F1 of ``frames`` cut from their pair ``probabilities`` (average linkage once a
     frame): ``[T=2/3 on cut23, T=1 on cut1, T=2/3 on cut1]``, the last as DANTE's authors
@@ -111,23 +119,28 @@ def lodo_scores(data: dict, fit) -> dict:
     return {n: np.mean(v, axis=0).tolist() for n, v in f1.items()}
 
 
-def lodo_detectors(data: dict, cache=None, scene_orientation_noise: float | None = None, seed: int = 0) -> dict:
+def lodo_detectors(data: dict, cache=None, scene_orientation_noise: float | None = None, seed: int = 0,
+                   scenes: list | None = None) -> dict:
     """The detectors of the new-room protocol, ``{dataset: AffinityDetector}``: for each
     room of :data:`~ospace_lib.experiments.beyond.LODO`, the put-forward recipe trained
     without it (Coffee Break's two sequences share one). ``scene_orientation_noise``
     (radians): the synthetic scenes drawn with that orientation noise instead of the
-    committed configuration's."""
+    committed configuration's; ``scenes``: these synthetic frames instead (not both)."""
     from ospace_lib.beyond.affinity import AffinityDetector
     from ospace_lib.experiments import beyond as B
 
-    config = None
-    if scene_orientation_noise is not None:
-        from ospace_lib.beyond.scenes import SceneConfig
+    if scenes is None:
+        config = None
+        if scene_orientation_noise is not None:
+            from ospace_lib.beyond.scenes import SceneConfig
 
-        config = SceneConfig(orientation_noise=scene_orientation_noise)
+            config = SceneConfig(orientation_noise=scene_orientation_noise)
+        scenes = B._scenes(B.SYNTHETIC_SCENES, config)
+    elif scene_orientation_noise is not None:
+        raise ValueError("give scenes or scene_orientation_noise, not both")
     out = {}
     for names in B.LODO.values():
-        kept = [n for n in B.ALL_DATASETS if n not in names]
-        det = AffinityDetector(seed=seed).fit(*B._pair_training(data, kept, scene_config=config), cache=cache)
+        tr, va = B._pooled(data, [n for n in B.ALL_DATASETS if n not in names])
+        det = AffinityDetector(seed=seed).fit(tr + scenes, va, cache=cache)
         out.update({n: det for n in names})
     return out

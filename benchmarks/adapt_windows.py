@@ -45,59 +45,31 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
+from _folds import f1s  # noqa: E402
 
 TS = ("2/3", "1")
 
 
-def f1s(frames, groups) -> list:
-    from ospace_lib.metrics import score_both
-
-    s = score_both([f.groups for f in frames], groups)
-    return [s[f"T={T}"].f1 for T in TS]
-
-
 # ----------------------------------------------------------------------------- 1. cut rules
 
-def _rung(det, frames, cache):
-    """The calibration ``det.adapt(frames)`` picks and its cuts: ``(calibration or None, cuts)``."""
-    a = det.adapt(frames, cache=cache)
-    return a.calibration_, dict(a.thresholds_)
-
-
-def _probabilities(det, frames, calibration, cache):
-    from ospace_lib.beyond.adapt import apply_calibration
-
-    n_gcff = len(det.gcff_grid)
-    feats = [det._features(f, cache) for f in frames]
-    raw = [det._probabilities(X) for X in feats]
-    if calibration is None:
-        return raw, feats
-    return [apply_calibration(calibration, p, X[:, X.shape[1] - n_gcff:]) for p, X in zip(raw, feats)], feats
-
-
 def _table(frames, probs, cuts) -> dict:
-    """``{cut: [F1 T=2/3, F1 T=1]}`` of the frames."""
+    """``{cut: {T: F1}}`` of the frames cut from ``probs`` at each of ``cuts``."""
     from ospace_lib.beyond.adapt import sweep_cuts
 
-    return {c: f1s(frames, g) for c, g in sweep_cuts(frames, probs, cuts).items()}
-
-
-def _pick(table, k, prefer):
-    """The cut with the highest ``table[cut][k]``; ties to the one nearest ``prefer``, then the lower."""
-    return max(table, key=lambda c: (round(table[c][k], 9), -abs(c - prefer), -c))
+    return {c: dict(zip(TS, f1s(frames, g))) for c, g in sweep_cuts(frames, probs, cuts).items()}
 
 
 def _smoothed(table, width=2):
+    """Each cut's F1 averaged with its ``width`` neighbours on each side."""
     cuts = sorted(table)
-    return {c: np.mean([table[x] for x in cuts[max(0, a - width): a + width + 1]], axis=0).tolist()
+    return {c: {T: float(np.mean([table[x][T] for x in cuts[max(0, a - width): a + width + 1]])) for T in TS}
             for a, c in enumerate(cuts)}
 
 
 def _online_groups(det, frames, probs, feats, first: int, fallback: dict) -> dict:
     """Each T's groups of ``frames[first:]``, each frame cut at the label-free cut of
     ``frames[:t + 1]`` (every frame seen so far), on the given (calibrated) probabilities."""
-    from ospace_lib.beyond.adapt import _agreement, _frame_sums
-    from ospace_lib.beyond.adapt import _pick as lib_pick
+    from ospace_lib.beyond.adapt import _agreement, _frame_sums, _pick
     from ospace_lib.groups import labels_to_groups
 
     n_gcff, cuts = len(det.gcff_grid), list(det.CUTS)
@@ -115,13 +87,14 @@ def _online_groups(det, frames, probs, feats, first: int, fallback: dict) -> dic
             if labels is None:
                 out[T].append([(int(i),) for i in f.ids])
                 continue
-            c = lib_pick(table, T, fallback[T])
+            c = _pick(table, T, fallback[T])
             out[T].append(labels_to_groups(f.ids, labels[cuts.index(c)]))
     return out
 
 
 def rule_rows(data, lodo, cache, out, ks=(5, 10, 20)):
     from ospace_lib.baselines.gcff import GCFF
+    from ospace_lib.beyond.adapt import _pick
     from ospace_lib.experiments.newroom import DATASETS, FIRST
     from ospace_lib.reference import FIXED_GCFF
 
@@ -141,24 +114,24 @@ def rule_rows(data, lodo, cache, out, ks=(5, 10, 20)):
                 det, frames = lodo[name], data[name].frames
                 stop = len(frames) if start == FIRST else 20
                 lab, test = frames[:k], frames[start:stop]
-                cal, cuts = _rung(det, lab, cache)
-                lp, _ = _probabilities(det, [f for f in lab if f.n_people >= 2], cal, cache)
-                tl = _table([f for f in lab if f.n_people >= 2], lp, det.CUTS)
-                tp, _ = _probabilities(det, test, cal, cache)
-                tt = _table(test, tp, det.CUTS)
-                sm = _smoothed(tl)
-                chosen = {"adapt": [cuts[T] for T in TS],
-                          "ties to the lowest cut": [_pick(tl, i, 0.0) for i in range(2)],
-                          "F1 smoothed over 5 cuts": [_pick(sm, i, cuts[T]) for i, T in enumerate(TS)],
-                          "the trained cut": [det.thresholds_[T] for T in TS]}
-                for r, c in chosen.items():
-                    rows[r][name] = [tt[c[i]][i] for i in range(2)]
+                a = det.adapt(lab, cache=cache)
+                cuts = a.thresholds_
                 # the stream: every frame up to the last scored one, the labelled ones first
                 stream = frames[:stop]
-                sp, sf = _probabilities(det, stream, cal, cache)
-                g = _online_groups(det, stream, sp, sf, start, cuts)
+                sp = a.frame_probabilities(stream, cache)
+                labelled = [i for i in range(k) if stream[i].n_people >= 2]
+                tl = _table([stream[i] for i in labelled], [sp[i] for i in labelled], det.CUTS)
+                tt = _table(test, sp[start:], det.CUTS)
+                sm = _smoothed(tl)
+                chosen = {"adapt": cuts,
+                          "ties to the lowest cut": {T: _pick(tl, T, 0.0) for T in TS},
+                          "F1 smoothed over 5 cuts": {T: _pick(sm, T, cuts[T]) for T in TS},
+                          "the trained cut": det.thresholds_}
+                for r, c in chosen.items():
+                    rows[r][name] = [tt[c[T]][T] for T in TS]
+                g = _online_groups(det, stream, sp, [a._features(f, cache) for f in stream], start, cuts)
                 rows["label-free, every frame so far"][name] = [f1s(test, g[T])[i] for i, T in enumerate(TS)]
-                rows["best cut in hindsight"][name] = np.max(list(tt.values()), axis=0).tolist()
+                rows["best cut in hindsight"][name] = [max(v[T] for v in tt.values()) for T in TS]
                 fixed = GCFF(**FIXED_GCFF)
                 rows["GCFF tuned on the k"][name] = [f1s(test, fixed.tune(lab, T=T).predict_frames(test))[i]
                                                      for i, T in enumerate(TS)]
@@ -186,6 +159,7 @@ def window_starts(n: int, k: int, most: int, step: int = 5) -> list:
 
 def window_rows(data, lodo, cache, out, k: int, most: int):
     from ospace_lib.baselines.gcff import GCFF
+    from ospace_lib.beyond.adapt import _pick
     from ospace_lib.experiments.newroom import DATASETS
     from ospace_lib.reference import FIXED_GCFF
 
@@ -215,12 +189,11 @@ def window_rows(data, lodo, cache, out, k: int, most: int):
             test = [frames[i] for i in rest]
             a = det.adapt(window, cache=cache)
             labelled = [f for f in window if f.n_people >= 2]
-            tl = _table(labelled, _probabilities(det, labelled, a.calibration_, cache)[0], det.CUTS)
-            low = [_pick(tl, i, 0.0) for i in range(2)]
-            tt = _table(test, _probabilities(det, test, a.calibration_, cache)[0],
-                        sorted({*a.thresholds_.values(), *low}))
-            f1["adapt"].append([tt[a.thresholds_[T]][i] for i, T in enumerate(TS)])
-            f1["adapt, ties to the lowest cut"].append([tt[low[i]][i] for i in range(2)])
+            tl = _table(labelled, a.frame_probabilities(labelled, cache), det.CUTS)
+            low = {T: _pick(tl, T, 0.0) for T in TS}
+            tt = _table(test, a.frame_probabilities(test, cache), sorted({*a.thresholds_.values(), *low.values()}))
+            f1["adapt"].append([tt[a.thresholds_[T]][T] for T in TS])
+            f1["adapt, ties to the lowest cut"].append([tt[low[T]][T] for T in TS])
             tuned = {T: gcff_groups(name, fixed.tune(window, T=T)) for T in TS}
             f1["GCFF"].append([f1s(test, [tuned[T][j] for j in rest])[i] for i, T in enumerate(TS)])
         f1 = {r: np.array(v) for r, v in f1.items()}

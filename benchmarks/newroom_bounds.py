@@ -69,16 +69,10 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
+from _folds import f1s  # noqa: E402
 
 TS = ("2/3", "1")
 CUTS = tuple(np.round(np.arange(0.05, 0.951, 0.025), 3))   # finer than the detector's grid
-
-
-def f1s(truth_frames, groups):
-    from ospace_lib.metrics import score_both
-
-    s = score_both([f.groups for f in truth_frames], groups)
-    return [s[f"T={T}"].f1 for T in TS]
 
 
 def scored(det, frames, cache, probs=None):

@@ -261,20 +261,14 @@ def newroom(data, scenes, cache) -> dict:
     """``make reproduce``'s new-room protocol with each variant's scenes (seed 0)."""
     import tempfile
 
-    from ospace_lib.beyond.affinity import AffinityDetector
-    from ospace_lib.experiments import beyond as B
+    from _folds import lodo_detectors
     from ospace_lib.experiments.newroom import newroom_markdown, newroom_runs
     from ospace_lib.experiments.reproduce import _Entries
     from ospace_lib.results import find
 
     out = {}
     for name, sc in scenes.items():
-        lodo = {}
-        for names in B.LODO.values():
-            kept = [n for n in B.ALL_DATASETS if n not in names]
-            tr, va = B._pooled(data, kept)
-            det = AffinityDetector(seed=0).fit(tr + sc, va, cache=cache)
-            lodo.update({n: det for n in names})
+        lodo = lodo_detectors(data, cache, scenes=sc)
         with tempfile.TemporaryDirectory() as tmp:
             root = Path(tmp)
             (root / "preds").mkdir()
