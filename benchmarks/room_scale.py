@@ -13,9 +13,9 @@ of the room scored zero-shot; SALSA's frames every ``--salsa-step``-th):
    hindsight. A bound, not a result: ``s`` is chosen by the room's labels.
 2. **A label-free rule:** every frame, in training and in the room left out, rescaled so
    that its median nearest-neighbour distance is ``--reference`` metres, either with one
-   factor for each room (its frames' median; each synthetic scene is its own room) or
-   with a factor for each frame. The left-out room's factor reads only its unlabelled
-   positions. Reported as the leave-one-dataset-out mean beside the put-forward
+   factor for each room (its frames' median; a training room's training and validation
+   parts each take their own, and each synthetic scene is its own room) or with a factor
+   for each frame. The left-out room's factor reads only its unlabelled positions. Reported as the leave-one-dataset-out mean beside the put-forward
    detector's, the criterion every training variant is chosen by.
 
     python benchmarks/room_scale.py [--sweep] [--salsa-step 1] [--reference 0.7] [--json out.json]
@@ -72,7 +72,8 @@ def median_nn(frame) -> float:
 
 def rescaled(frames, reference: float, per: str) -> list:
     """``frames`` with positions scaled so that the median nearest-neighbour distance is
-    ``reference``: one factor for all of them (``per="room"``) or one a frame."""
+    ``reference``: one factor for all of them (``per="room"``; the caller passes a room's
+    training and validation parts separately, so each part has its own) or one a frame."""
     import numpy as np
 
     nn = np.array([median_nn(f) for f in frames])
