@@ -18,10 +18,10 @@ class CliError(Exception):
     """An error to report in one line."""
 
 
-def _load(name, angle="head"):
+def _load(name, angle="head", annotated_only=True):
     from .datasets import load_dataset
 
-    return load_dataset(name, angle=angle)
+    return load_dataset(name, angle=angle, annotated_only=annotated_only)
 
 
 def cmd_fetch(args):
@@ -33,26 +33,25 @@ def cmd_fetch(args):
 
 
 def _adapt_frames(ds, spec):
-    """The annotated frames ``--adapt-frames A:B`` names, or a one-line error."""
+    """The annotated frames ``--adapt-frames A:B`` names (a slice over the annotated frames
+    in time order, whichever frames were loaded), or a one-line error."""
     from .predictions import parse_frames
 
     try:
         sl = parse_frames(spec)
     except ValueError as e:
         raise CliError(str(e).replace("--frames", "--adapt-frames")) from None
-    frames = ds.frames[sl]
+    annotated = [f for f in ds.frames if f.annotated]
+    frames = annotated[sl]
     if not frames:
-        raise CliError(f"--adapt-frames {spec} selects no frame of {ds.name} ({len(ds.frames)} annotated frames)")
-    bare = [f.timestamp for f in frames if not f.annotated]
-    if bare:
-        raise CliError(f"--adapt-frames {spec}: frame {bare[0]!r} of {ds.name} has no annotated groups")
+        raise CliError(f"--adapt-frames {spec} selects no frame of {ds.name} ({len(annotated)} annotated frames)")
     return frames
 
 
 def cmd_predict(args):
     from .predictions import write_predictions
 
-    ds = _load(args.data, args.angle)
+    ds = _load(args.data, args.angle, annotated_only=not args.all_frames)
     adapt = _adapt_frames(ds, args.adapt_frames) if args.adapt_frames is not None else None
     if args.method == "gcff":
         from .baselines.gcff import GCFF
@@ -185,7 +184,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("names", nargs="+")
     f.set_defaults(func=cmd_fetch)
 
-    pr = sub.add_parser("predict", help="detect groups in every annotated frame, one JSON line each")
+    pr = sub.add_parser("predict", help="detect groups in every annotated frame (--all-frames: every frame), "
+                                        "one JSON line each")
     pr.add_argument("--method", choices=["gcff", "model", "dante"], required=True,
                     help="gcff: the graph-cut baseline; model: any checkpoint (--model); dante: a DANTE "
                          "checkpoint (--model), refused if it is another detector")
@@ -203,6 +203,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "GCFF: stride and mdl tuned on them, ties towards the fixed 0.7 m / 3.0 m², for --tuned-for)")
     pr.add_argument("--calibrate", action="store_true",
                     help="--method model: choose the cuts from the data's frames without their labels (det.calibrate)")
+    pr.add_argument("--all-frames", action="store_true",
+                    help="every frame of the data, annotated or not (a recording without annotations has no "
+                         "ground-truth file)")
     pr.set_defaults(func=cmd_predict)
 
     s = sub.add_parser("score", help="score a prediction file with the GCFF protocol (T=2/3 and T=1)")

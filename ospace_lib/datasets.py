@@ -15,6 +15,7 @@ or line; nothing is dropped silently. A file whose numbers look like the wrong u
 
 from __future__ import annotations
 
+import io
 import os
 import re
 import warnings
@@ -282,6 +283,27 @@ def _check_groups(src, where, ids, groups, notes):
     return tuple(out)
 
 
+def _need_annotations(gpath: Path, fpath: Path, annotated_only: bool):
+    """A folder without its ground-truth file is a recording without annotations: it
+    loads only with ``annotated_only=False``; otherwise an error that says so."""
+    if annotated_only and not gpath.is_file():
+        raise DatasetError(f"{gpath}: file not found: without it the frames of {fpath.name} have no annotated "
+                           "groups; load them with annotated_only=False (command line: predict --all-frames, "
+                           "or track)")
+
+
+def _check_some_frames(frames, fpath: Path, gpath: Path, n_read: int, annotated_only: bool):
+    """An error when a file gives no frame at all, or (``annotated_only``) none of its
+    ``n_read`` frames is annotated, rather than an empty dataset nobody asked for."""
+    if frames:
+        return
+    if not n_read:
+        raise DatasetError(f"{fpath}: no frames in the file")
+    if annotated_only:
+        raise DatasetError(f"{gpath}: none of the {n_read} frames of {fpath.name} is annotated; load them with "
+                           "annotated_only=False (command line: predict --all-frames, or track)")
+
+
 def _extent_from_data(frames, cell=0.5, margin=0.5):
     pts = [f.xy for f in frames if f.n_people]
     if not pts:
@@ -328,13 +350,17 @@ def _mat_scalar(x):
 def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
     fpath, gpath = folder / "features.mat", folder / "groundtruth.mat"
     fm = _loadmat(fpath, ["features", "timestamp"])
-    gm = _loadmat(gpath, ["GTgroups", "GTtimestamp"])
+    _need_annotations(gpath, fpath, annotated_only)
     feats = _cell_list(fpath, "features", fm["features"])
     ts = np.asarray(fm["timestamp"]).reshape(-1)
     if len(ts) != len(feats):
         raise DatasetError(f"{fpath}: {len(feats)} feature frames but {len(ts)} timestamps")
-    gt = _cell_list(gpath, "GTgroups", gm["GTgroups"])
-    gts = np.asarray(gm["GTtimestamp"]).reshape(-1)
+    if gpath.is_file():
+        gm = _loadmat(gpath, ["GTgroups", "GTtimestamp"])
+        gt = _cell_list(gpath, "GTgroups", gm["GTgroups"])
+        gts = np.asarray(gm["GTtimestamp"]).reshape(-1)
+    else:  # a recording without annotations (annotated_only=False)
+        gt, gts = [], np.zeros(0)
     if len(gts) != len(gt):
         raise DatasetError(f"{gpath}: {len(gt)} annotated frames but {len(gts)} timestamps")
 
@@ -381,6 +407,7 @@ def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
             groups, gwhere = groups_at[t]
             groups = _check_groups(gpath, gwhere, ids, groups, notes)
         frames.append(Frame(timestamp=t, ids=ids, xy=xy, yaw=yaw, groups=groups, check_units=False))
+    _check_some_frames(frames, fpath, gpath, len(feats), annotated_only)
     units.warn()
 
     stride = mdl = None
@@ -422,9 +449,9 @@ def _parse_float(tok, src, where, what):
 
 def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> Dataset:
     fpath, gpath = folder / "features.txt", folder / "group_names.txt"
-    for p in (fpath, gpath):
-        if not p.is_file():
-            raise DatasetError(f"{p}: file not found")
+    if not fpath.is_file():
+        raise DatasetError(f"{fpath}: file not found")
+    _need_annotations(gpath, fpath, annotated_only)
     if angle not in ("head", "body"):
         raise ValueError(f"angle must be 'head' or 'body', got {angle!r}")
 
@@ -461,7 +488,7 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
         rows.append((n, ts, ids, xy, yaw))
 
     groups_at = {}
-    with open(gpath, encoding="utf-8", errors="replace") as fh:
+    with (open(gpath, encoding="utf-8", errors="replace") if gpath.is_file() else io.StringIO()) as fh:
         for n, ln in enumerate(fh, 1):
             toks = ln.split()
             if not toks:
@@ -511,6 +538,7 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
         units.add(f"line {n}", xy, yaw)
         frames.append((float(ts), Frame(timestamp=_num(ts), ids=ids, xy=xy, yaw=yaw, groups=groups,
                                         check_units=False)))
+    _check_some_frames(frames, fpath, gpath, len(rows), annotated_only)
     units.warn()
     frames.sort(key=lambda p: p[0])  # time order (SALSA's file ends with an out-of-order line)
     frames = [f for _, f in frames]
@@ -588,7 +616,9 @@ def load_dataset(name_or_path, *, annotated_only: bool = True, angle: str = "hea
     name_or_path : str or Path
         ``CocktailParty``, ``CoffeeBreak/Seq1``, ``CoffeeBreak/Seq2``, ``SALSA`` or a folder.
     annotated_only : bool, default True
-        Return only frames that have ground-truth groups.
+        Return only frames that have ground-truth groups (none at all is an error).
+        ``False``: every frame; the ground-truth file (``groundtruth.mat``,
+        ``group_names.txt``) may then be absent, for a recording without annotations.
     angle : {"head", "body"}
         Which orientation to use where a file has two (SALSA).
     """

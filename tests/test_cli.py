@@ -72,3 +72,29 @@ def test_predict_with_a_pretrained_name_and_a_refused_checkpoint(tmp_path, cockt
     code, _, err = run("predict", "--method", "model", "--model", str(old), "--data", "CocktailParty",
                        "--out", str(tmp_path / "o.jsonl"))
     assert code == 2 and err.count("\n") == 1 and "a pickled checkpoint of an earlier release" in err
+
+
+def test_predict_every_frame_of_a_recording_without_annotations(synthetic, tmp_path, capsys):
+    """A folder of features alone (a robot's recording): predict refuses it in one line
+    that names the file and the flag; --all-frames predicts every frame, and the file
+    scores against the annotated copy of the same frames."""
+    import shutil
+
+    import ospace_lib
+
+    rec = tmp_path / "recording"
+    shutil.copytree(synthetic.dsutils, rec)
+    (rec / "group_names.txt").unlink()
+    out = tmp_path / "rec.jsonl"
+    code, _, err = run("predict", "--method", "model", "--model", "affinity", "--data", str(rec), "--out", str(out))
+    assert code == 2 and err.count("\n") == 1 and "group_names.txt: file not found" in err and "--all-frames" in err
+    assert main(["predict", "--method", "model", "--model", "affinity", "--data", str(rec), "--out", str(out),
+                 "--all-frames"]) == 0
+    lines = [json.loads(l) for l in out.read_text().splitlines()]
+    assert [l["timestamp"] for l in lines] == [f.timestamp for f in synthetic.frames]   # the unannotated one too
+    recording = ospace_lib.load_dataset(rec, annotated_only=False)
+    assert [[tuple(g) for g in l["groups"]] for l in lines] == \
+        [[g for g in gs if len(g) >= 2] for gs in ospace_lib.pretrained("affinity").predict_frames(recording)]
+    capsys.readouterr()
+    assert main(["score", "--data", str(synthetic.dsutils), "--pred", str(out), "--compact"]) == 0
+    assert json.loads(capsys.readouterr().out)["frames"] == [0, len(synthetic.annotated)]

@@ -188,6 +188,36 @@ def test_wrong_and_missing_mat_variables(tmp_path):
         load_dataset(d)
 
 
+@pytest.mark.parametrize("fmt,truth", [("gcff", "groundtruth.mat"), ("dsutils", "group_names.txt")])
+def test_a_recording_without_annotations(synthetic, tmp_path, fmt, truth):
+    """No ground-truth file: every frame loads unannotated with annotated_only=False; by
+    default an error that names the file and says how to load the frames."""
+    import shutil
+
+    d = tmp_path / fmt
+    shutil.copytree(getattr(synthetic, fmt), d)
+    (d / truth).unlink()
+    with pytest.raises(DatasetError, match=rf"{truth}: file not found: .*annotated_only=False.*--all-frames"):
+        load_dataset(d)
+    ds = load_dataset(d, annotated_only=False)
+    assert [f.timestamp for f in ds] == [f.timestamp for f in synthetic.frames]
+    assert not any(f.annotated for f in ds)
+    assert [f.xy.tolist() for f in ds] == [f.xy.tolist() for f in synthetic.frames]
+
+
+def test_no_frames_or_none_annotated_is_an_error(tmp_path):
+    d = _ds(tmp_path, "", "")
+    with pytest.raises(DatasetError, match="features.txt: no frames in the file"):
+        load_dataset(d, annotated_only=False)
+    d = _ds(tmp_path, "1.0 ID_001 1 2 0.5\n2.0 ID_001 1 2 0.5\n", "\n")
+    with pytest.raises(DatasetError, match=r"group_names.txt: none of the 2 frames of features.txt is annotated"):
+        load_dataset(d)
+    assert len(load_dataset(d, annotated_only=False)) == 2
+    g = _gcff(tmp_path, [], [])
+    with pytest.raises(DatasetError, match="features.mat: no frames in the file"):
+        load_dataset(g)
+
+
 def test_truncated_mat(tmp_path):
     d = _gcff(tmp_path, [GOOD, GOOD], [[[1, 2]], [[1, 2]]])
     raw = (d / "features.mat").read_bytes()
