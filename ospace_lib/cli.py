@@ -58,9 +58,9 @@ def cmd_predict(args):
 
         if args.calibrate:
             raise CliError("--calibrate is for --method model (GCFF has no cut to calibrate; use --adapt-frames)")
-        if adapt is not None:
-            from .reference import FIXED_GCFF
+        from .reference import FIXED_GCFF
 
+        if adapt is not None:
             # a new room: tune from the one fixed setting (or the one given), ties towards it
             start = GCFF(stride=FIXED_GCFF["stride"] if args.stride is None else args.stride,
                          mdl=FIXED_GCFF["mdl"] if args.mdl is None else args.mdl)
@@ -73,7 +73,8 @@ def cmd_predict(args):
             mdl = args.mdl if args.mdl is not None else ds.mdl
             if stride is None or mdl is None:
                 raise CliError(f"{ds.name} has no published GCFF parameters (settings_gc.mat); give --stride and "
-                               "--mdl, or --adapt-frames A:B to tune them on labelled frames")
+                               f"--mdl (in a new room, say Cocktail Party's --stride {FIXED_GCFF['stride']} "
+                               f"--mdl {FIXED_GCFF['mdl']}), or --adapt-frames A:B to tune them on labelled frames")
             groups = GCFF(stride=stride, mdl=mdl).predict_frames(ds.frames)
     elif args.method in ("model", "dante"):
         if not args.model:
