@@ -19,7 +19,7 @@ frame left as it is, three cuts are scored (F1 at T=2/3 and T=1, means over the 
 The gap between the first two says how much a better global calibration could give; the
 gap to the third, how much lies in per-frame decisions.
 
-Then, under both protocols (``cv5`` and ``cv5-dante``), four rules for choosing the cut,
+Then, under both protocols (``cv5`` and ``cv5-dante``), six rules for choosing the cut,
 compared on validation frames alone (no test frame): each Cocktail Party validation block
 split into two halves (alternate runs of 8 frames), the cut chosen on one half and scored
 on the other, both ways. The rules: the cut of each T chosen on the pooled validation
@@ -27,14 +27,17 @@ frames (every dataset's validation part and the fold's block: what the model doe
 the fold's Cocktail Party block alone, each of these with one cut for both T (the best
 summed F1), and the label-free cut (``det.calibrate``'s rule) of the scored frames
 themselves, their labels unread, ties going to the pooled rule's cut: a transductive rule
-that reads the whole half (or test block) before it answers any frame of it. The test
-blocks' means of each rule are printed beside, not used to choose.
+that reads the whole half (or test block) before it answers any frame of it; and the
+fold's Cocktail Party frames taken as a new room: ``det.adapt`` on one half (on the test
+blocks: on the whole validation block), which calibrates the probabilities as well as the
+cuts. The test blocks' means of each rule are printed beside, not used to choose.
 
 ``--file dsutils/CocktailParty`` reads Cocktail Party from the DS_utils text file (the one
 DANTE's authors read) instead of the GCFF ``.mat``, and ``--protocol cv5-dante`` takes
 DANTE's folds for the bounds; ``--no-rules`` skips the cut-rule comparison.
 
-Not a test: about six minutes (fifteen trainings).
+Not a test: fifteen trainings, about two minutes on the AMD machine (1 min 54 s with
+either file).
 
     python benchmarks/fold_bounds.py [--file NAME] [--protocol cv5|cv5-dante] [--no-rules] [--json out.json]
 """
@@ -109,7 +112,7 @@ def main():
 
 
 RULES = ("pooled", "Cocktail Party block", "pooled, one cut", "Cocktail Party block, one cut",
-         "label-free, the scored frames")
+         "label-free, the scored frames", "adapt on the Cocktail Party block")
 
 
 def cut_rules(data, cache) -> dict:
@@ -146,6 +149,12 @@ def cut_rules(data, cache) -> dict:
                                           prefer={"2/3": prefer[0], "1": prefer[1]})
         return chosen["2/3"], chosen["1"]
 
+    def adapted(det, labelled, frames):
+        """``det.adapt`` on the ``labelled`` frames (the block as a new room: calibration and
+        cuts), scored on ``frames`` at its own cuts."""
+        ad = det.adapt(labelled, cache=cache)
+        return scored(table(frames, ad.frame_probabilities(frames, cache)), (ad.thresholds_["2/3"], ad.thresholds_["1"]))
+
     out = {}
     print("\ncut rules, nested validation (halves of each Cocktail Party validation block) | test blocks")
     for proto in ("", "-dante"):
@@ -170,7 +179,8 @@ def cut_rules(data, cache) -> dict:
                     got[name + ", one cut"]["nested"].append(scored(held, one))
                     if name == "pooled":
                         free = label_free(det, [block[i] for i in b], [pb[i] for i in b], per)
-                        got[RULES[-1]]["nested"].append(scored(held, free))
+                        got[RULES[4]]["nested"].append(scored(held, free))
+                got[RULES[5]]["nested"].append(adapted(det, fa, [block[i] for i in b]))
             pt = det.frame_probabilities(test, cache)
             held = table(test, pt)
             for name, tab in (("pooled", table(others + block, po + pb)), ("Cocktail Party block", table(block, pb))):
@@ -178,12 +188,13 @@ def cut_rules(data, cache) -> dict:
                 got[name]["test"].append(scored(held, per))
                 got[name + ", one cut"]["test"].append(scored(held, one))
                 if name == "pooled":
-                    got[RULES[-1]]["test"].append(scored(held, label_free(det, test, pt, per)))
+                    got[RULES[4]]["test"].append(scored(held, label_free(det, test, pt, per)))
+            got[RULES[5]]["test"].append(adapted(det, block, test))
         proto_name = "DANTE's" if proto else "ours"
         out[proto_name] = {r: {part: np.mean(v, axis=0).tolist() for part, v in d.items()} for r, d in got.items()}
         for r in RULES:
             n, t = out[proto_name][r]["nested"], out[proto_name][r]["test"]
-            print(f"{proto_name:>7} {r:<32}{n[0]:>8.3f} / {n[1]:.3f}   | {t[0]:.3f} / {t[1]:.3f}", flush=True)
+            print(f"{proto_name:>7} {r:<34}{n[0]:>8.3f} / {n[1]:.3f}   | {t[0]:.3f} / {t[1]:.3f}", flush=True)
     return out
 
 
