@@ -289,7 +289,7 @@ def _need_annotations(gpath: Path, fpath: Path, annotated_only: bool):
     if annotated_only and not gpath.is_file():
         raise DatasetError(f"{gpath}: file not found: without it the frames of {fpath.name} have no annotated "
                            "groups; load them with annotated_only=False (command line: predict --all-frames, "
-                           "or track)")
+                           "or track without --annotated-only)")
 
 
 def _check_some_frames(frames, fpath: Path, gpath: Path, n_read: int, annotated_only: bool):
@@ -301,7 +301,8 @@ def _check_some_frames(frames, fpath: Path, gpath: Path, n_read: int, annotated_
         raise DatasetError(f"{fpath}: no frames in the file")
     if annotated_only:
         raise DatasetError(f"{gpath}: none of the {n_read} frames of {fpath.name} is annotated; load them with "
-                           "annotated_only=False (command line: predict --all-frames, or track)")
+                           "annotated_only=False (command line: predict --all-frames, or track without "
+                           "--annotated-only)")
 
 
 def _extent_from_data(frames, cell=0.5, margin=0.5):

@@ -93,8 +93,10 @@ def test_predict_every_frame_of_a_recording_without_annotations(synthetic, tmp_p
     lines = [json.loads(l) for l in out.read_text().splitlines()]
     assert [l["timestamp"] for l in lines] == [f.timestamp for f in synthetic.frames]   # the unannotated one too
     recording = ospace_lib.load_dataset(rec, annotated_only=False)
-    assert [[tuple(g) for g in l["groups"]] for l in lines] == \
-        [[g for g in gs if len(g) >= 2] for gs in ospace_lib.pretrained("affinity").predict_frames(recording)]
+    expected = ospace_lib.pretrained("affinity").predict_frames(recording)
+    assert [sorted(tuple(g) for g in l["groups"]) for l in lines] == \
+        [sorted(tuple(sorted(g)) for g in gs if len(g) >= 2) for gs in expected]
+    assert any(l["groups"] for l in lines)
     capsys.readouterr()
     assert main(["score", "--data", str(synthetic.dsutils), "--pred", str(out), "--compact"]) == 0
     assert json.loads(capsys.readouterr().out)["frames"] == [0, len(synthetic.annotated)]
