@@ -1,0 +1,84 @@
+"""The README's result tables say what ``reports/results.json`` holds.
+
+The README is written by hand; each row checked here is rebuilt from the committed
+results (the same reader the lessons use) and must appear in it verbatim, so a report
+that changes without its README, or a number mistyped, fails here.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ospace_lib.reference import PUBLISHED_GCFF
+from ospace_lib.results import load_results
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+R = load_results(ROOT / "reports" / "results.json")
+
+
+def pair(a: float, b: float) -> str:
+    return f"{a:.3f} / {b:.3f}"
+
+
+def part(name, split="seq80", part="test", dataset="CocktailParty") -> str:
+    return pair(R.f1(name, "T=2/3", split, part, dataset), R.f1(name, "T=1", split, part, dataset))
+
+
+def folds(name, protocol="cv5", dataset="CocktailParty") -> str:
+    """The mean over the five test blocks of ``protocol`` (``cv5`` or ``cv5-dante``)."""
+    return pair(*(np.mean([R.f1(name, T, f"{protocol}-fold{k}", "test", dataset) for k in range(1, 6)])
+                  for T in ("T=2/3", "T=1")))
+
+
+def gcff_row(label, dataset):
+    pub = PUBLISHED_GCFF[dataset]
+    return (f"| {label} | {R.f1('gcff', 'T=2/3', 'all', 'all', dataset):.3f} ({pub['T=2/3'][2]:.3f}) "
+            f"| {R.f1('gcff', 'T=1', 'all', 'all', dataset):.3f} ({pub['T=1'][2]:.3f}) |")
+
+
+def lodo(name) -> str:
+    """The mean over the four datasets, each left out of training, every frame scored."""
+    rooms = ("CocktailParty", "CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA")
+    return pair(*(np.mean([R.f1(name, T, "lodo", "all", d) for d in rooms]) for T in ("T=2/3", "T=1")))
+
+
+DS = "dsutils/CocktailParty"
+ROWS = {
+    "GCFF, Cocktail Party": gcff_row("Cocktail Party", "CocktailParty"),
+    "GCFF, Coffee Break Seq1": gcff_row("Coffee Break Seq1", "CoffeeBreak/Seq1"),
+    "GCFF, Coffee Break Seq2": gcff_row("Coffee Break Seq2", "CoffeeBreak/Seq2"),
+    "paper, unweighted": f"| `paper-unweighted` (ours) | {part('paper-unweighted', part='val')} "
+                         f"| {part('paper-unweighted')} |",
+    "paper, weighted": f"| `paper-weighted` (ours) | {part('paper-weighted', part='val')} | {part('paper-weighted')} |",
+    "paper, GCFF": f"| GCFF on the same frames | {part('gcff', part='val')} | {part('gcff')} |",
+    "pair model, test frames": f"| the paper's test frames | {part('beyond-affinity')} | — | {part('gcff')} |",
+    "pair model, our folds": f"| 5 sequential folds, mean (our protocol) | {folds('beyond-affinity')} "
+                             f"| {folds('beyond-affinity-no-scenes')} | {folds('gcff')} |",
+    # GCFF tunes nothing: DANTE's folds have the same test blocks as ours
+    "pair model, DANTE's folds": f"| 5 sequential folds, mean (DANTE's protocol) "
+                                 f"| {folds('beyond-affinity', 'cv5-dante')} "
+                                 f"| {folds('beyond-affinity-no-scenes', 'cv5-dante')} | {folds('gcff')} |",
+    "DANTE, DS_utils": f"| DANTE (ours), DS_utils file | {folds('dante', 'cv5-dante', DS)} "
+                       f"| {folds('dante', 'cv5', DS)} |",
+    "DANTE, .mat": f"| DANTE (ours), GCFF `.mat` file | {folds('dante', 'cv5-dante')} | {folds('dante')} |",
+    "pair model, DS_utils": f"| `beyond-affinity` (put forward), DS_utils file "
+                            f"| {folds('beyond-affinity', 'cv5-dante', DS)} | {folds('beyond-affinity', 'cv5', DS)} |",
+    "pair model, .mat": f"| `beyond-affinity` (put forward), GCFF `.mat` file "
+                        f"| {folds('beyond-affinity', 'cv5-dante')} | {folds('beyond-affinity')} |",
+    "a new room": f"| mean of the four | {lodo('beyond-newroom-zeroshot')} | {lodo('beyond-newroom-unlabelled')} "
+                  f"| {lodo('gcff-newroom-fixed')} |",
+}
+
+
+@pytest.mark.parametrize("what", list(ROWS))
+def test_readme_row_is_the_report(what):
+    row = ROWS[what]
+    assert row in README, f"README lacks the row the report gives for {what}: {row}"
+
+
+def test_a_changed_number_is_caught():
+    row = ROWS["paper, weighted"]
+    wrong = row.replace(row.split("|")[2].strip(), "0.000 / 0.000")
+    assert wrong != row and wrong not in README
