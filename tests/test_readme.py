@@ -5,6 +5,7 @@ results (the same reader the lessons use) and must appear in it verbatim, so a r
 that changes without its README, or a number mistyped, fails here.
 """
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,8 @@ from ospace_lib.reference import PUBLISHED_GCFF
 from ospace_lib.results import load_results
 
 ROOT = Path(__file__).resolve().parents[1]
-README = (ROOT / "README.md").read_text(encoding="utf-8")
+#: the README with its line breaks and runs of spaces as single spaces (rewrapping changes nothing)
+README = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
 R = load_results(ROOT / "reports" / "results.json")
 
 
@@ -82,3 +84,21 @@ def test_a_changed_number_is_caught():
     row = ROWS["paper, weighted"]
     wrong = row.replace(row.split("|")[2].strip(), "0.000 / 0.000")
     assert wrong != row and wrong not in README
+
+
+def test_readme_new_room_misses_and_robustness_are_the_report():
+    """The sentences that give the k = 10 target's two misses and the robustness target."""
+    f = {(n, d, T): R.f1(n, T, "newroom", "test", d) for n in ("beyond-newroom-k10", "gcff-newroom-k10")
+         for d in ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2") for T in ("T=2/3", "T=1")}
+    seq1 = f"Seq1 at T=2/3 ({f['beyond-newroom-k10', 'CoffeeBreak/Seq1', 'T=2/3']:.3f} against " \
+           f"{f['gcff-newroom-k10', 'CoffeeBreak/Seq1', 'T=2/3']:.3f})"
+    seq2 = f"Seq2 at T=1 ({f['beyond-newroom-k10', 'CoffeeBreak/Seq2', 'T=1']:.3f} against " \
+           f"{f['gcff-newroom-k10', 'CoffeeBreak/Seq2', 'T=1']:.3f})"
+    assert seq1 in README and seq2 in README
+    rob = json.loads((ROOT / "reports" / "results.json").read_text())["robustness"]
+    cond = {(c["position"], c["orientation_deg"], c["drop"]): c["f1"] for c in rob["conditions"]}
+    clean, noisy = cond[0.0, 0, 0.0], cond[0.2, 30, 0.0]
+    pf, g = "pair detector (put forward)", "GCFF"
+    said = (f"it falls from {clean[pf]['T=2/3']:.3f} to {noisy[pf]['T=2/3']:.3f} at T=2/3, "
+            f"GCFF from {clean[g]['T=2/3']:.3f} to {noisy[g]['T=2/3']:.3f}")
+    assert said in README
