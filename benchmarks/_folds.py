@@ -48,6 +48,26 @@ def cut_scores(frames, probabilities, cut23: float, cut1: float) -> list:
     return [a["T=2/3"].f1, b["T=1"].f1, b["T=2/3"].f1]
 
 
+def fold_blocks(cp, split: str, val: list) -> tuple:
+    """Fold ``split``'s Cocktail Party validation block and test block (lists of frames of
+    ``cp``), and the other datasets' validation frames: ``val`` without the block."""
+    from ospace_lib.experiments.splits import part_frames, split_parts
+
+    sp = split_parts(len(cp), split)
+    block, test = part_frames(cp, sp["val"]), part_frames(cp, sp["test"])
+    return block, test, [f for f in val if not any(f is g for g in block)]
+
+
+def block_halves(n: int) -> list:
+    """The two ways to split ``n`` frames in time order into alternate runs of 8:
+    ``[(a, b), (b, a)]``, index lists, the cut chosen on the first and scored on the second."""
+    import numpy as np
+
+    half = (np.arange(n) // 8) % 2
+    a, b = [i for i in range(n) if half[i] == 0], [i for i in range(n) if half[i] == 1]
+    return [(a, b), (b, a)]
+
+
 def fold_scores(ds, protocol: str, fit, cache=None) -> dict:
     """Each detector ``fit(split)`` returns (``{label: AffinityDetector}``) for each of the
     five folds of ``protocol`` (``cv5`` or ``cv5-dante``) over ``ds``, scored on the fold's

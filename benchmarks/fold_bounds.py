@@ -119,10 +119,10 @@ def cut_rules(data, cache) -> dict:
     """The cut rules of the module docstring: nested-validation and test means, both protocols."""
     import numpy as np
 
+    from _folds import block_halves, fold_blocks
     from ospace_lib.beyond.adapt import label_free_thresholds, sweep_cuts
     from ospace_lib.beyond.affinity import AffinityDetector
     from ospace_lib.experiments.beyond import _pair_training
-    from ospace_lib.experiments.splits import part_frames, split_parts
     from ospace_lib.metrics import score_both
 
     cp = data["CocktailParty"]
@@ -163,14 +163,9 @@ def cut_rules(data, cache) -> dict:
             split = f"cv5{proto}-fold{k}"
             train, val = _pair_training(data, cp_split=split)
             det = AffinityDetector(seed=0).fit(train, val, cache=cache)
-            sp = split_parts(len(cp), split)
-            block, test = part_frames(cp, sp["val"]), part_frames(cp, sp["test"])
-            others = [f for f in val if not any(f is g for g in block)]
+            block, test, others = fold_blocks(cp, split, val)
             pb, po = det.frame_probabilities(block, cache), det.frame_probabilities(others, cache)
-            half = (np.arange(len(block)) // 8) % 2
-            for h in (0, 1):
-                a = [i for i in range(len(block)) if half[i] == h]
-                b = [i for i in range(len(block)) if half[i] != h]
+            for a, b in block_halves(len(block)):
                 fa, pa = [block[i] for i in a], [pb[i] for i in a]
                 held = table([block[i] for i in b], [pb[i] for i in b])
                 for name, tab in (("pooled", table(others + fa, po + pa)), ("Cocktail Party block", table(fa, pa))):

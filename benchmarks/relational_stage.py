@@ -135,18 +135,16 @@ class Stacked:
         import numpy as np
         from sklearn.ensemble import HistGradientBoostingClassifier
 
+        from _folds import block_halves
         from ospace_lib.beyond.affinity import AffinityDetector, pair_targets
 
         self.cache = cache
         train = [f for f in train if f.n_people >= 2]
         self.first = AffinityDetector(seed=seed).fit(train, cache=cache)
-        half = (np.arange(len(train)) // 8) % 2
         oof = [None] * len(train)
-        for h in (0, 1):
-            fit_on = [f for f, x in zip(train, half) if x != h]
-            det = AffinityDetector(seed=seed).fit(fit_on, cache=cache)
-            idx = [q for q in range(len(train)) if half[q] == h]
-            for q, p in zip(idx, det.frame_probabilities([train[q] for q in idx], cache)):
+        for fit_on, scored in block_halves(len(train)):
+            det = AffinityDetector(seed=seed).fit([train[q] for q in fit_on], cache=cache)
+            for q, p in zip(scored, det.frame_probabilities([train[q] for q in scored], cache)):
                 oof[q] = p
         X = np.vstack([self._rows(f, p) for f, p in zip(train, oof)])
         y = np.concatenate([pair_targets(f) for f in train])
@@ -155,8 +153,7 @@ class Stacked:
     def _rows(self, frame, prob):
         import numpy as np
 
-        return np.hstack([self.cache.features(frame, self.first.gcff_grid, self.first.gcff_iter),
-                          relational_rows(frame, prob)])
+        return np.hstack([self.first._features(frame, self.cache), relational_rows(frame, prob)])
 
     def probabilities(self, frames):
         """``(first stage, second stage)`` pair probabilities of each frame."""
@@ -171,12 +168,9 @@ class Stacked:
 def main():
     import numpy as np
 
-    from _folds import fold_data
-    from ospace_lib.beyond.adapt import _pick, sweep_cuts
-    from ospace_lib.beyond.affinity import THRESHOLDS, FeatureCache
+    from _folds import best_cuts, block_halves, cut_scores, fold_blocks, fold_data
+    from ospace_lib.beyond.affinity import FeatureCache
     from ospace_lib.experiments.beyond import _pair_training
-    from ospace_lib.experiments.splits import part_frames, split_parts
-    from ospace_lib.metrics import score_both
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--file", default="CocktailParty")
@@ -191,15 +185,10 @@ def main():
     if args.newroom:
         return newroom(data, cache, args.json)
 
-    def table(frames, probs):
-        return {float(t): {T: score_both([f.groups for f in frames], g)[f"T={T}"].f1 for T in ("2/3", "1")}
-                for t, g in sweep_cuts(frames, probs, THRESHOLDS).items()}
-
-    def choose(tab):
-        return {T: _pick(tab, T, 0.5) for T in ("2/3", "1")}
-
-    def scored(tab, cut):
-        return [tab[cut["2/3"]]["2/3"], tab[cut["1"]]["1"], tab[cut["1"]]["2/3"]]
+    def scored(frames, probs, chosen_on, their_probs):
+        """:func:`cut_scores` of ``frames`` at each T's cut chosen on the pooled ``chosen_on``."""
+        cut = best_cuts([chosen_on], [their_probs])
+        return cut_scores(frames, probs, cut["2/3"], cut["1"])
 
     rows = {s: {"nested": [], "test": []} for s in ("first stage", "second stage")}
     print(f"{args.file}, {args.protocol}: nested validation (per T | one detection), test (per T | one detection)")
@@ -207,21 +196,14 @@ def main():
         split = f"{args.protocol}-fold{k}"
         train, val = _pair_training(data, cp_split=split)
         model = Stacked(train, cache)
-        sp = split_parts(len(cp), split)
-        block, test = part_frames(cp, sp["val"]), part_frames(cp, sp["test"])
-        others = [f for f in val if not any(f is g for g in block)]
+        block, test, others = fold_blocks(cp, split, val)
         pb, po, pt = model.probabilities(block), model.probabilities(others), model.probabilities(test)
-        half = (np.arange(len(block)) // 8) % 2
         for s, name in enumerate(rows):
-            nested = []
-            for h in (0, 1):
-                a = [q for q in range(len(block)) if half[q] == h]
-                b = [q for q in range(len(block)) if half[q] != h]
-                cut = choose(table(others + [block[q] for q in a], po[s] + [pb[s][q] for q in a]))
-                nested.append(scored(table([block[q] for q in b], [pb[s][q] for q in b]), cut))
+            nested = [scored([block[q] for q in b], [pb[s][q] for q in b],
+                             others + [block[q] for q in a], po[s] + [pb[s][q] for q in a])
+                      for a, b in block_halves(len(block))]
             rows[name]["nested"].append(np.mean(nested, axis=0).tolist())
-            cut = choose(table(others + block, po[s] + pb[s]))
-            rows[name]["test"].append(scored(table(test, pt[s]), cut))
+            rows[name]["test"].append(scored(test, pt[s], others + block, po[s] + pb[s]))
             n, t = rows[name]["nested"][-1], rows[name]["test"][-1]
             print(f"fold {k} {name:<13} {n[0]:.3f} / {n[1]:.3f} | {n[2]:.3f} / {n[1]:.3f}    "
                   f"{t[0]:.3f} / {t[1]:.3f} | {t[2]:.3f} / {t[1]:.3f}   ({time.time() - t0:.0f} s)", flush=True)
@@ -243,6 +225,7 @@ def newroom(data, cache, json_path=None) -> int:
     import numpy as np
 
     from _folds import best_cuts, lodo_scores
+    from ospace_lib.beyond.affinity import AffinityDetector
     from ospace_lib.experiments.beyond import _pair_training
 
     got = {}
@@ -250,8 +233,6 @@ def newroom(data, cache, json_path=None) -> int:
         def fit(kept, s=s):
             train, val = _pair_training(data, kept)
             if s == 0:
-                from ospace_lib.beyond.affinity import AffinityDetector
-
                 det = AffinityDetector(seed=0).fit(train, val, cache=cache)
                 return [(lambda frames: det.frame_probabilities(frames, cache), det.thresholds_)]
             model = Stacked(train, cache)
