@@ -74,6 +74,11 @@ ROWS = {
 }
 
 
+def missing(readme: str) -> list:
+    """The names of the rows of :data:`ROWS` that ``readme`` (whitespace collapsed) lacks."""
+    return [what for what, row in ROWS.items() if row not in readme]
+
+
 @pytest.mark.parametrize("what", list(ROWS))
 def test_readme_row_is_the_report(what):
     row = ROWS[what]
@@ -81,9 +86,15 @@ def test_readme_row_is_the_report(what):
 
 
 def test_a_changed_number_is_caught():
+    """One digit of one README row changed (the last of its first number, as a typo or a
+    report rerun without its README would) makes exactly that row missing."""
+    assert missing(README) == []
     row = ROWS["paper, weighted"]
-    wrong = row.replace(row.split("|")[2].strip(), "0.000 / 0.000")
-    assert wrong != row and wrong not in README
+    cell = row.split("|")[2].strip()                     # "0.897 / 0.669"
+    typo = cell[:4] + str((int(cell[4]) + 1) % 10) + cell[5:]
+    edited = README.replace(row, row.replace(cell, typo, 1))
+    assert edited != README
+    assert missing(edited) == ["paper, weighted"]
 
 
 def test_readme_new_room_misses_and_robustness_are_the_report():
