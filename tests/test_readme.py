@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ospace_lib.reference import PUBLISHED_GCFF
+from ospace_lib.reference import DANTE_MEAN, FOLD_TARGET, PUBLISHED_GCFF
 from ospace_lib.results import load_results
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -113,3 +113,61 @@ def test_readme_new_room_misses_and_robustness_are_the_report():
     said = (f"it falls from {clean[pf]['T=2/3']:.3f} to {noisy[pf]['T=2/3']:.3f} at T=2/3, "
             f"GCFF from {clean[g]['T=2/3']:.3f} to {noisy[g]['T=2/3']:.3f}")
     assert said in README
+
+
+def one_detection(name, protocol="cv5-dante", dataset=DS) -> str:
+    """Both T scored on the detection tuned for T=1 (``NAME-T1``), mean of the five test blocks."""
+    return pair(*(np.mean([R.find(name + "-T1", f"{protocol}-fold{k}", "test", dataset)[T]["f1"] for k in range(1, 6)])
+                  for T in ("T=2/3", "T=1")))
+
+
+def k10_cells() -> int:
+    """In how many (dataset, T) cells the detector adapted on 10 frames is at least GCFF tuned on them."""
+    rooms = ("CocktailParty", "CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA")
+    return sum(R.f1("beyond-newroom-k10", T, "newroom", "test", d) >= R.f1("gcff-newroom-k10", T, "newroom", "test", d)
+               for d in rooms for T in ("T=2/3", "T=1"))
+
+
+def robustness_losses() -> dict:
+    rob = json.loads((ROOT / "reports" / "results.json").read_text())["robustness"]
+    cond = {(c["position"], c["orientation_deg"], c["drop"]): c["f1"] for c in rob["conditions"]}
+    return {n: cond[0.0, 0, 0.0][n]["T=2/3"] - cond[0.2, 30, 0.0][n]["T=2/3"]
+            for n in ("pair detector (put forward)", "GCFF")}
+
+
+def glance_rows() -> dict:
+    """The README's "targets at a glance" table, rebuilt (the status column too)."""
+    authors = pair(*DANTE_MEAN)
+    test = part("beyond-affinity")
+    lodo_gcff = lodo("gcff-newroom-fixed")
+    loss = robustness_losses()
+    cells = k10_cells()
+    nums = lambda s: [float(x) for x in s.split(" / ")]  # noqa: E731
+    folds_met = any(all(a >= t for a, t in zip(nums(x), (FOLD_TARGET["T=2/3"], FOLD_TARGET["T=1"])))
+                    for x in (one_detection("beyond-affinity"), folds("beyond-affinity", "cv5-dante", DS)))
+    dante_met = all(abs(a - t) <= 0.03 for a, t in zip(nums(folds("dante", "cv5-dante", DS)), DANTE_MEAN))
+    return {
+        "test frames": f"| the pair detector on the paper's test frames: at least GCFF ({part('gcff')}) | {test} | "
+                       + ("met |" if R.f1("beyond-affinity", "T=2/3") >= R.f1("gcff", "T=2/3")
+                          and R.f1("beyond-affinity", "T=1") >= R.f1("gcff", "T=1") else "**not met** |"),
+        "five folds": f"| five folds, mean: at least {FOLD_TARGET['T=2/3']:.2f} / {FOLD_TARGET['T=1']:.2f}, above DANTE's authors' {authors} (their protocol and "
+                      f"file) | {one_detection('beyond-affinity')} with one detection per fold, as they score (a cut "
+                      f"per T: {folds('beyond-affinity', 'cv5-dante', DS)}) | " + ("met |" if folds_met else "**not met** |"),
+        "DANTE": f"| our DANTE within 0.03 of its authors' {authors} (their protocol and file) "
+                 f"| {folds('dante', 'cv5-dante', DS)} with a cut per T (one detection per fold: "
+                 f"{one_detection('dante')}) | " + ("met with a cut per T |" if dante_met else "**not met** |"),
+        "new room": f"| a new room, zero-shot, mean of the four datasets left out: at least GCFF with one fixed "
+                    f"setting ({lodo_gcff}) | {lodo('beyond-newroom-zeroshot')} | met |",
+        "k = 10": f"| adapted on 10 labelled frames: at least GCFF tuned on the same frames, in all 8 (dataset, T) "
+                  f"cells | {cells} of 8 cells | " + ("met |" if cells == 8 else "**not met** |"),
+        "robustness": f"| a tracker's noise of 0.2 m and 30°: lose at most 0.05 at T=2/3, and less than GCFF (which "
+                      f"loses {loss['GCFF']:.3f}) | loses {loss['pair detector (put forward)']:.3f} | "
+                      + ("met |" if loss["pair detector (put forward)"] <= 0.05
+                         and loss["pair detector (put forward)"] < loss["GCFF"] else "**not met** |"),
+    }
+
+
+@pytest.mark.parametrize("what", list(glance_rows()))
+def test_readme_targets_at_a_glance_are_the_report(what):
+    row = glance_rows()[what]
+    assert row in README, f"README's targets at a glance lacks the row the report gives for {what}: {row}"
