@@ -78,7 +78,10 @@ def test_every_lesson_is_a_page_in_pipeline_order(site):
     lesson_links = [h for h in index.links if h.startswith("lessons/")]
     order = list(dict.fromkeys(h.split("#")[0][len("lessons/"):-len(".html")] for h in lesson_links))
     assert order == LESSONS, f"table of contents {order}, expected the lessons in order {LESSONS}"
-    for page in ("method.html", "course.html", "results/index.html"):
+    # every page of docs/ is in the table of contents, and the report
+    pages = sorted(f"{p.stem}.html" for p in (ROOT / "docs").glob("*.md") if p.stem != "index")
+    assert "experiments.html" in pages
+    for page in pages + ["results/index.html"]:
         assert page in index.links, page
 
 
