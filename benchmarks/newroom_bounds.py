@@ -17,9 +17,11 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    the frozen model, the cut chosen on out-of-fold probabilities; and the co-membership of
    GCFF tuned on the same frames (one column a T) added to the calibration's GCFF columns;
    for each T, GCFF tuned on the frames instead of the detector wherever it has the
-   higher leave-one-frame-out F1 on them; and the last two together (the tuned column in
-   the calibration, then the same choice against GCFF). With ``--validation``, the last
-   choice and ``adapt`` are also scored on frames the protocol never scores: adapted on
+   higher leave-one-frame-out F1 on them; the last two together (the tuned column in
+   the calibration, then the same choice against GCFF); and the same choice against GCFF
+   tuned only over the six settings the pair features hold (a grid ten frames can choose
+   from with less luck than ``GCFF.tune``'s 72). With ``--validation``, the last two
+   choices and ``adapt`` are also scored on frames the protocol never scores: adapted on
    the first k = 5 or 10 frames, scored on frames 10 to 19.
 3. **Noise.** The put-forward detector on Cocktail Party's test frames perturbed by 0.2 m
    and 30 degrees (the report's five draws): as it is, with the label-free cut chosen
@@ -50,7 +52,8 @@ probabilities could go, with the detectors ``make reproduce`` trains (each room 
    runs), which should give the "every frame so far" row.
 
 Not a test: on the 2-core CPU, sections 1 and 2 with ``--validation`` take about half an hour
-(three trainings, then the adaptations' leave-one-frame-out loops); the others a few minutes each.
+(three trainings, then the adaptations' leave-one-frame-out loops; 24 min on the AMD machine);
+the others a few minutes each.
 
     python benchmarks/newroom_bounds.py [--sections 1,2,3,4,5] [--validation] [--scene-orientation-noise S] [--json out.json]
 
@@ -233,12 +236,18 @@ def tuned_gcff_column(det, frames, test, cache):
     return [f1s(test, g[T])[k] for k, T in enumerate(TS)]
 
 
-def gcff_fallback(det, frames, test, cache, adapter=plain_adapter):
+def gcff_fallback(det, frames, test, cache, adapter=plain_adapter, feature_grid=False):
     """For each T, the ``adapter``'s detection or GCFF tuned on the frames, whichever has the
-    higher leave-one-frame-out F1 on the frames (ties to the adapter)."""
+    higher leave-one-frame-out F1 on the frames (ties to the adapter). ``feature_grid``:
+    GCFF tuned over the six settings the pair features hold (``GCFF_GRID``) instead of
+    ``GCFF.tune``'s whole grid."""
     from ospace_lib.baselines.gcff import GCFF
+    from ospace_lib.beyond.affinity import GCFF_GRID
     from ospace_lib.reference import FIXED_GCFF
 
+    grid = {}
+    if feature_grid:
+        grid = {"strides": sorted({s for s, _ in GCFF_GRID}), "mdls": sorted({m for _, m in GCFF_GRID})}
     fixed = GCFF(**FIXED_GCFF)
     n = len(frames)
     pa = {T: [None] * n for T in TS}
@@ -248,12 +257,12 @@ def gcff_fallback(det, frames, test, cache, adapter=plain_adapter):
         held = adapter(det, keep, cache)([frames[h]])
         for T in TS:
             pa[T][h] = held[T][0]
-            pg[T][h] = fixed.tune(keep, T=T).predict_frames([frames[h]])[0]
+            pg[T][h] = fixed.tune(keep, T=T, **grid).predict_frames([frames[h]])[0]
     a = adapter(det, frames, cache)(test)
     out = []
     for k, T in enumerate(TS):
         use_gcff = f1s(frames, pg[T])[k] > f1s(frames, pa[T])[k]
-        g = fixed.tune(frames, T=T).predict_frames(test) if use_gcff else a[T]
+        g = fixed.tune(frames, T=T, **grid).predict_frames(test) if use_gcff else a[T]
         out.append(f1s(test, g)[k])
     return out
 
@@ -328,7 +337,9 @@ def variant_rows(data, lodo, cache, out, fmt, validation=False):
                "GCFF tuned on the frames where it wins leave-one-frame-out": lambda d, fr, te: gcff_fallback(
                    d, fr, te, cache),
                "tuned GCFF column, and GCFF where it wins leave-one-frame-out": lambda d, fr, te: gcff_fallback(
-                   d, fr, te, cache, adapter=column_adapter)}
+                   d, fr, te, cache, adapter=column_adapter),
+               "GCFF at the features' six settings where it wins leave-one-frame-out": lambda d, fr, te: gcff_fallback(
+                   d, fr, te, cache, feature_grid=True)}
     print("| adaptation | " + " | ".join(f"k={k}" for k in KS) + " | k=10 cells below GCFF k=10 |")
     print("|---|" + "---|" * len(KS) + "---|")
     for label, fn in methods.items():
@@ -341,7 +352,8 @@ def variant_rows(data, lodo, cache, out, fmt, validation=False):
 
 
 #: The adaptations :func:`validation_rows` scores on frames the protocol never scores.
-VALIDATED = ("adapt (as committed)", "tuned GCFF column, and GCFF where it wins leave-one-frame-out")
+VALIDATED = ("adapt (as committed)", "tuned GCFF column, and GCFF where it wins leave-one-frame-out",
+             "GCFF at the features' six settings where it wins leave-one-frame-out")
 #: Those frames: after the first 10 (the most any k here reads), before the protocol's first scored one.
 VALIDATION = slice(10, 20)
 
