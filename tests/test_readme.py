@@ -74,6 +74,12 @@ ROWS = {
 }
 
 
+def robustness() -> dict:
+    """results.json's robustness section: ``{(position, orientation_deg, drop): {detector: {T: F1}}}``."""
+    rob = json.loads((ROOT / "reports" / "results.json").read_text())["robustness"]
+    return {(c["position"], c["orientation_deg"], c["drop"]): c["f1"] for c in rob["conditions"]}
+
+
 def missing(readme: str) -> list:
     """The names of the rows of :data:`ROWS` that ``readme`` (whitespace collapsed) lacks."""
     return [what for what, row in ROWS.items() if row not in readme]
@@ -106,8 +112,7 @@ def test_readme_new_room_misses_and_robustness_are_the_report():
     seq2 = f"Seq2 at T=1 ({f['beyond-newroom-k10', 'CoffeeBreak/Seq2', 'T=1']:.3f} against " \
            f"{f['gcff-newroom-k10', 'CoffeeBreak/Seq2', 'T=1']:.3f})"
     assert seq1 in README and seq2 in README
-    rob = json.loads((ROOT / "reports" / "results.json").read_text())["robustness"]
-    cond = {(c["position"], c["orientation_deg"], c["drop"]): c["f1"] for c in rob["conditions"]}
+    cond = robustness()
     clean, noisy = cond[0.0, 0, 0.0], cond[0.2, 30, 0.0]
     pf, g = "pair detector (put forward)", "GCFF"
     said = (f"it falls from {clean[pf]['T=2/3']:.3f} to {noisy[pf]['T=2/3']:.3f} at T=2/3, "
@@ -129,8 +134,8 @@ def k10_cells() -> int:
 
 
 def robustness_losses() -> dict:
-    rob = json.loads((ROOT / "reports" / "results.json").read_text())["robustness"]
-    cond = {(c["position"], c["orientation_deg"], c["drop"]): c["f1"] for c in rob["conditions"]}
+    """F1 lost at T=2/3 from clean to 0.2 m and 30° of noise, by detector."""
+    cond = robustness()
     return {n: cond[0.0, 0, 0.0][n]["T=2/3"] - cond[0.2, 30, 0.0][n]["T=2/3"]
             for n in ("pair detector (put forward)", "GCFF")}
 
@@ -150,14 +155,17 @@ def glance_rows() -> dict:
         "test frames": f"| the pair detector on the paper's test frames: at least GCFF ({part('gcff')}) | {test} | "
                        + ("met |" if R.f1("beyond-affinity", "T=2/3") >= R.f1("gcff", "T=2/3")
                           and R.f1("beyond-affinity", "T=1") >= R.f1("gcff", "T=1") else "**not met** |"),
-        "five folds": f"| five folds, mean: at least {FOLD_TARGET['T=2/3']:.2f} / {FOLD_TARGET['T=1']:.2f}, above DANTE's authors' {authors} (their protocol and "
-                      f"file) | {one_detection('beyond-affinity')} with one detection per fold, as they score (a cut "
-                      f"per T: {folds('beyond-affinity', 'cv5-dante', DS)}) | " + ("met |" if folds_met else "**not met** |"),
+        "five folds": f"| five folds, mean: at least {FOLD_TARGET['T=2/3']:.2f} / {FOLD_TARGET['T=1']:.2f}, above "
+                      f"DANTE's authors' {authors} (their protocol and file) | {one_detection('beyond-affinity')} "
+                      f"with one detection per fold, as they score (a cut per T: "
+                      f"{folds('beyond-affinity', 'cv5-dante', DS)}) | " + ("met |" if folds_met else "**not met** |"),
         "DANTE": f"| our DANTE within 0.03 of its authors' {authors} (their protocol and file) "
                  f"| {folds('dante', 'cv5-dante', DS)} with a cut per T (one detection per fold: "
                  f"{one_detection('dante')}) | " + ("met with a cut per T |" if dante_met else "**not met** |"),
         "new room": f"| a new room, zero-shot, mean of the four datasets left out: at least GCFF with one fixed "
-                    f"setting ({lodo_gcff}) | {lodo('beyond-newroom-zeroshot')} | met |",
+                    f"setting ({lodo_gcff}) | {lodo('beyond-newroom-zeroshot')} | "
+                    + ("met |" if all(a >= b for a, b in zip(nums(lodo("beyond-newroom-zeroshot")), nums(lodo_gcff)))
+                       else "**not met** |"),
         "k = 10": f"| adapted on 10 labelled frames: at least GCFF tuned on the same frames, in all 8 (dataset, T) "
                   f"cells | {cells} of 8 cells | " + ("met |" if cells == 8 else "**not met** |"),
         "robustness": f"| a tracker's noise of 0.2 m and 30°: lose at most 0.05 at T=2/3, and less than GCFF (which "
