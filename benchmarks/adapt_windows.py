@@ -11,9 +11,11 @@ the detectors ``make reproduce`` trains for the protocol (each room left out,
    the calibration ladder that ``adapt`` picks, each T's cut chosen by: ``adapt``'s rule
    (F1 on the k frames, ties to their label-free cut); the same with ties to the lowest cut;
    F1 smoothed over the neighbouring cuts (two grid steps each side); the detector's trained
-   cut, kept after the calibration; and the label-free cut re-chosen at every frame from
+   cut, kept after the calibration; the label-free cut re-chosen at every frame from
    every frame seen so far, labelled ones included (``OnlineCalibration``'s rule, on the
-   calibrated probabilities). Beside them, the best cut in hindsight of the frames scored
+   calibrated probabilities); and, not a cut rule but a rung rule, each T on its own rung
+   of ``adapt``'s calibration ladder (the rung with the best F1 at that T on the k frames,
+   where ``adapt`` takes one rung for both T by their summed F1). Beside them, the best cut in hindsight of the frames scored
    (a bound for any rule that only picks the cut). Each scored on the protocol's frames
    and, to choose by, on frames 10 to 19, which the protocol never scores (k = 5 and 10).
 2. **Every window.** For each room, windows of k consecutive labelled frames across the
@@ -21,11 +23,11 @@ the detectors ``make reproduce`` trains for the protocol (each room left out,
    ``det.adapt`` and ``GCFF(**FIXED_GCFF).tune`` on each window, both scored on every frame
    outside it. For each (dataset, T): the mean F1 of each, the mean difference and its
    standard error, and in how many windows the adapted detector is at least GCFF; then the
-   same for ``adapt`` with its ties going to the lowest cut (section 1's second rule), and
-   the means over the four datasets.
+   same for ``adapt`` with its ties going to the lowest cut (section 1's second rule) and
+   with each T on its own rung (section 1's rung rule), and the means over the four datasets.
 
-Not a test: about 6 minutes on the 2-core CPU (three trainings, then the windows; the AMD
-machine, 5 min 33 s).
+Not a test: about 6 minutes on the 2-core CPU before the rung rule, 11 with it (three
+trainings, then the windows; the AMD machine, 5 min 33 s and 11 min 10 s).
 
     python benchmarks/adapt_windows.py [--k 10] [--windows 24] [--sections 1,2]
                                        [--scene-orientation-noise S] [--json out.json]
@@ -92,6 +94,31 @@ def _online_groups(det, frames, probs, feats, first: int, fallback: dict) -> dic
     return out
 
 
+def per_t_rungs(det, labelled, test, cache) -> dict:
+    """Each T's groups of ``test`` when each T takes its own rung of ``adapt``'s ladder: the
+    rung with the best F1 at that T on the ``labelled`` frames (ties to the stronger
+    penalty, as ``adapt``'s), where ``adapt`` takes one rung for both by their summed F1."""
+    from ospace_lib.beyond.adapt import ADAPT_RIDGES, _new_detector, apply_calibration, fit_rung, sweep_cuts
+
+    labelled = [f for f in labelled if f.n_people >= 2]
+    n_gcff = len(det.gcff_grid)
+    base = _new_detector(det)
+    base.calibration_ = None
+    feats = [det._features(f, cache) for f in labelled]
+    raw = [base._probabilities(X) for X in feats]
+    rungs = [fit_rung(labelled, feats, raw, [X[:, X.shape[1] - n_gcff:] for X in feats], r, n_gcff, det.CUTS)
+             for r in ADAPT_RIDGES]
+    tf = [det._features(f, cache) for f in test]
+    tp = [base._probabilities(X) for X in tf]
+    out = {}
+    for T in TS:
+        cal, _, thr, _ = max(reversed(rungs), key=lambda r: round(r[3][r[2][T]][T], 9))
+        probs = tp if cal is None else [apply_calibration(cal, p, X[:, X.shape[1] - n_gcff:]) if len(X) else p
+                                        for p, X in zip(tp, tf)]
+        out[T] = sweep_cuts(test, probs, [thr[T]])[thr[T]]
+    return out
+
+
 def rule_rows(data, lodo, cache, out, ks=(5, 10, 20)):
     from ospace_lib.baselines.gcff import GCFF
     from ospace_lib.beyond.adapt import _pick
@@ -99,7 +126,7 @@ def rule_rows(data, lodo, cache, out, ks=(5, 10, 20)):
     from ospace_lib.reference import FIXED_GCFF
 
     rules = ("adapt", "ties to the lowest cut", "F1 smoothed over 5 cuts", "the trained cut",
-             "label-free, every frame so far", "best cut in hindsight", "GCFF tuned on the k")
+             "label-free, every frame so far", "each T its own rung", "best cut in hindsight", "GCFF tuned on the k")
     parts = {"protocol (frames 20 on)": FIRST, "frames 10 to 19": 10}
     print("## 1. The cut chosen from the k labelled frames by other rules (F1 T=2/3 / T=1)\n")
     for part, start in parts.items():
@@ -131,6 +158,8 @@ def rule_rows(data, lodo, cache, out, ks=(5, 10, 20)):
                     rows[r][name] = [tt[c[T]][T] for T in TS]
                 g = _online_groups(det, stream, sp, [a._features(f, cache) for f in stream], start, cuts)
                 rows["label-free, every frame so far"][name] = [f1s(test, g[T])[i] for i, T in enumerate(TS)]
+                g = per_t_rungs(det, lab, test, cache)
+                rows["each T its own rung"][name] = [f1s(test, g[T])[i] for i, T in enumerate(TS)]
                 rows["best cut in hindsight"][name] = [max(v[T] for v in tt.values()) for T in TS]
                 fixed = GCFF(**FIXED_GCFF)
                 rows["GCFF tuned on the k"][name] = [f1s(test, fixed.tune(lab, T=T).predict_frames(test))[i]
@@ -163,7 +192,7 @@ def window_rows(data, lodo, cache, out, k: int, most: int):
     from ospace_lib.experiments.newroom import DATASETS
     from ospace_lib.reference import FIXED_GCFF
 
-    rules = ("adapt", "adapt, ties to the lowest cut")
+    rules = ("adapt", "adapt, ties to the lowest cut", "adapt, each T its own rung")
     print(f"## 2. Every window of {k} labelled frames, scored on every frame outside it (F1)\n")
     print("| dataset | T | rule | windows | the rule | GCFF tuned on the window | rule - GCFF (s.e.) "
           "| windows rule >= GCFF |")
@@ -194,6 +223,8 @@ def window_rows(data, lodo, cache, out, k: int, most: int):
             tt = _table(test, a.frame_probabilities(test, cache), sorted({*a.thresholds_.values(), *low.values()}))
             f1["adapt"].append([tt[a.thresholds_[T]][T] for T in TS])
             f1["adapt, ties to the lowest cut"].append([tt[low[T]][T] for T in TS])
+            g = per_t_rungs(det, window, test, cache)
+            f1["adapt, each T its own rung"].append([f1s(test, g[T])[i] for i, T in enumerate(TS)])
             tuned = {T: gcff_groups(name, fixed.tune(window, T=T)) for T in TS}
             f1["GCFF"].append([f1s(test, [tuned[T][j] for j in rest])[i] for i, T in enumerate(TS)])
         f1 = {r: np.array(v) for r, v in f1.items()}
