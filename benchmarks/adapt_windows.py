@@ -97,25 +97,16 @@ def _online_groups(det, frames, probs, feats, first: int, fallback: dict) -> dic
 def per_t_rungs(det, labelled, test, cache) -> dict:
     """Each T's groups of ``test`` when each T takes its own rung of ``adapt``'s ladder: the
     rung with the best F1 at that T on the ``labelled`` frames (ties to the stronger
-    penalty, as ``adapt``'s), where ``adapt`` takes one rung for both by their summed F1."""
-    from ospace_lib.beyond.adapt import ADAPT_RIDGES, _new_detector, apply_calibration, fit_rung, sweep_cuts
+    penalty, as ``adapt``'s), where ``adapt`` takes one rung for both by their summed F1.
+    Each rung is ``adapt`` held to that one penalty."""
+    from ospace_lib.beyond.adapt import ADAPT_RIDGES, adapt
 
-    labelled = [f for f in labelled if f.n_people >= 2]
-    n_gcff = len(det.gcff_grid)
-    base = _new_detector(det)
-    base.calibration_ = None
-    feats = [det._features(f, cache) for f in labelled]
-    raw = [base._probabilities(X) for X in feats]
-    rungs = [fit_rung(labelled, feats, raw, [X[:, X.shape[1] - n_gcff:] for X in feats], r, n_gcff, det.CUTS)
-             for r in ADAPT_RIDGES]
-    tf = [det._features(f, cache) for f in test]
-    tp = [base._probabilities(X) for X in tf]
+    labelled = [f for f in labelled if f.n_people >= 2]   # the frames adapt fits and scores
+    rungs = [adapt(det, labelled, cache=cache, ridges=(r,)) for r in ADAPT_RIDGES]
     out = {}
-    for T in TS:
-        cal, _, thr, _ = max(reversed(rungs), key=lambda r: round(r[3][r[2][T]][T], 9))
-        probs = tp if cal is None else [apply_calibration(cal, p, X[:, X.shape[1] - n_gcff:]) if len(X) else p
-                                        for p, X in zip(tp, tf)]
-        out[T] = sweep_cuts(test, probs, [thr[T]])[thr[T]]
+    for i, T in enumerate(TS):
+        best = max(reversed(rungs), key=lambda a: round(f1s(labelled, a.predict_frames(labelled, T=T))[i], 9))
+        out[T] = best.predict_frames(test, T=T)
     return out
 
 
