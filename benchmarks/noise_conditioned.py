@@ -16,9 +16,23 @@ conditioned model given the true level, and the conditioned model told level 0 (
 who does not set it). ``--lodo`` adds the leave-one-dataset-out zero-shot mean at level 0,
 the criterion that chose the committed recipe.
 
-    python benchmarks/noise_conditioned.py [--levels 0.1/15,0.2/30,0.3/45] [--copies 1] [--lodo]
+    python benchmarks/noise_conditioned.py [--levels 0.1/15,0.2/30,0.3/45] [--copies 1] [--lodo] [--hindsight]
 
-About two minutes on the 2-core CPU (four more with ``--lodo``).
+About two minutes on the 2-core CPU (four more with ``--lodo``). ``--hindsight`` adds, under
+each noisy condition, the best single cut for all five draws together, chosen knowing the
+truth (a bound, not a result).
+
+Trained on the report's own noise alone, as much of it as helps a tree
+(``--levels 0.2/30 --copies 8 --hindsight``: eight noisy copies of every real training
+frame at 0.2 m / 30°; four minutes on the AMD machine), F1 T=2/3 / T=1 on the report's test
+draws at 0.2 m / 30°:
+
+    base (the put-forward recipe)            0.899 / 0.617    best one cut 0.911 / 0.661
+    trained on that noise, told the level    0.892 / 0.637    best one cut 0.916 / 0.659
+    trained on that noise, told 0            0.898 / 0.656    best one cut 0.913 / 0.670
+
+Clean it keeps 0.977 / 0.805. Even with its best cut in hindsight the model trained on the
+test's own noise loses 0.061 at T=2/3, where the target allows 0.05.
 """
 
 import argparse
@@ -30,11 +44,14 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 CONDITIONS = ((0.0, 0, 0.0), (0.1, 15, 0.0), (0.2, 30, 0.0), (0.3, 45, 0.0))
+#: The cuts that ``--hindsight`` searches (``newroom_bounds.py``'s grid, finer than the detector's).
+CUTS = tuple(round(0.05 + 0.025 * i, 3) for i in range(37))
 
 
 def main():
     import numpy as np
 
+    from ospace_lib.beyond.adapt import sweep_cuts
     from ospace_lib.beyond.affinity import AffinityDetector, FeatureCache
     from ospace_lib.beyond.scenes import perturb_frame
     from ospace_lib.datasets import load_dataset
@@ -48,6 +65,8 @@ def main():
                     help="noise levels of the training copies, sigma m / sigma degrees")
     ap.add_argument("--copies", type=int, default=1, help="noisy copies of each real training frame a level")
     ap.add_argument("--lodo", action="store_true")
+    ap.add_argument("--hindsight", action="store_true",
+                    help="also the best single cut for all five draws of a condition, in hindsight (a bound)")
     args = ap.parse_args()
     levels = [tuple(float(v) for v in x.split("/")) for x in args.levels.split(",")]
 
@@ -80,6 +99,16 @@ def main():
         return np.array([score_both([f.groups for f in frames], det.predict_frames(frames, T=T, probabilities=probs))
                          [f"T={T}"].f1 for T in ("2/3", "1")])
 
+    def best_cut(det, draws):
+        """The best single cut for all the draws together, each T: the mean over draws of
+        F1 at each cut of the grid, maximised over the grid."""
+        table = []
+        for fr in draws:
+            cut_groups = sweep_cuts(fr, det.frame_probabilities(fr, cache), CUTS)
+            table.append([[score_both([f.groups for f in fr], g)[f"T={T}"].f1 for T in ("2/3", "1")]
+                          for g in cut_groups.values()])
+        return np.max(np.mean(table, axis=0), axis=0)
+
     data = {n: load_dataset(n) for n in B.ALL_DATASETS}
     cp = data["CocktailParty"]
     parts = split_parts(len(cp), "seq80")
@@ -104,6 +133,15 @@ def main():
             plain = np.mean([f1s(base, fr) for fr in draws], axis=0)
             print(f"{part:<6}{f'{s:g} / {deg:g}':>15}" + "".join(f"{a:>10.3f} / {b:.3f}" for a, b in (plain, told, zero)),
                   flush=True)
+            if args.hindsight and s > 0:
+                for fr in draws:
+                    tag(fr, s, deg)
+                told_best = best_cut(cond, draws)
+                for fr in draws:
+                    tag(fr, 0.0, 0)
+                print(f"{'':<6}{'best one cut':>15}" + "".join(f"{a:>10.3f} / {b:.3f}" for a, b in
+                                                            (best_cut(base, draws), told_best, best_cut(cond, draws))),
+                      flush=True)
     if args.lodo:
         rows = {"base": [], "conditioned, level 0": []}
         for left, names in B.LODO.items():
