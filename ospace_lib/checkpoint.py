@@ -20,12 +20,13 @@ from __future__ import annotations
 import io
 import json
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
 
 __all__ = ["CheckpointError", "write_checkpoint", "read_checkpoint", "peek_kind", "register_kind", "load_any", "build_detector",
-           "check_thresholds",
+           "check_thresholds", "rebuild",
            "FORMAT", "FORMAT_VERSION"]
 
 FORMAT = "ospace-checkpoint"
@@ -109,9 +110,15 @@ def _open(path: Path) -> zipfile.ZipFile:
         _refuse(path, f"a damaged checkpoint ({e})")
 
 
+#: What reading a damaged zip entry raises (a bad CRC, a truncated or corrupt entry).
+_DAMAGED = (zipfile.BadZipFile, zlib.error, EOFError, OSError)
+
+
 def _manifest(path, z) -> dict:
     try:
         m = json.loads(z.read(MANIFEST).decode())
+    except _DAMAGED as e:
+        _refuse(path, f"a damaged checkpoint: {MANIFEST} cannot be read ({e})")
     except KeyError:
         _refuse(path, f"not an ospace checkpoint: a zip archive without {MANIFEST} (torch files of earlier "
                       "releases are not loaded: retrain or rebuild them)")
@@ -164,6 +171,8 @@ def read_checkpoint(path, kind: str | None = None) -> tuple[dict, dict]:
                     a = np.lib.format.read_array(fh, allow_pickle=False)
             except ValueError as e:
                 _refuse(path, f"array {name!r} cannot be read without pickle ({e})")
+            except _DAMAGED as e:
+                _refuse(path, f"a damaged checkpoint: array {name!r} cannot be read ({e})")
             if a.dtype.name != s["dtype"] or list(a.shape) != s["shape"]:
                 _refuse(path, f"array {name!r} is {a.dtype.name} {list(a.shape)}, the manifest says "
                               f"{s['dtype']} {s['shape']}")
@@ -208,6 +217,18 @@ def register_kind(kind: str):
     return deco
 
 
+def rebuild(cls, manifest: dict, arrays: dict, path):
+    """``cls.from_checkpoint(manifest, arrays, path)``, with whatever a manifest of the
+    wrong shape makes it raise (a list where a mapping belongs, a string where a number
+    does) refused as a :class:`CheckpointError` that names the file."""
+    try:
+        return cls.from_checkpoint(manifest, arrays, path)
+    except CheckpointError:
+        raise
+    except (TypeError, ValueError, KeyError, IndexError, AttributeError) as e:
+        _refuse(path, f"{MANIFEST} does not describe a detector of kind {manifest.get('kind')!r} ({type(e).__name__}: {e})")
+
+
 def load_any(path):
     """The detector in a checkpoint of any registered kind (see :func:`ospace_lib.load`)."""
     path = Path(path)
@@ -215,4 +236,4 @@ def load_any(path):
     if kind not in _KINDS:
         _refuse(path, f"unknown detector kind {kind!r}; this release reads {sorted(_KINDS)}")
     manifest, arrays = read_checkpoint(path, kind)
-    return _KINDS[kind].from_checkpoint(manifest, arrays, path)
+    return rebuild(_KINDS[kind], manifest, arrays, path)

@@ -23,7 +23,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from .checkpoint import read_checkpoint
+from .checkpoint import read_checkpoint, rebuild
 from .groups import labels_to_groups
 from .validation import check_positions
 
@@ -176,7 +176,7 @@ class Detector:
         if cls.CHECKPOINT_KIND is None:
             raise TypeError(f"{cls.__name__} has no checkpoints")
         manifest, arrays = read_checkpoint(path, cls.CHECKPOINT_KIND)
-        return cls.from_checkpoint(manifest, arrays, path)
+        return rebuild(cls, manifest, arrays, path)
 
     @property
     def T(self) -> str:

@@ -219,6 +219,21 @@ class GroupDetector(Detector):
         """The detector of a checkpoint's manifest and arrays (as :func:`read_checkpoint` returns them)."""
         require(path, m, ("net_config", "grid", "room_encoder", "D", "stride", "decoders", "config", "history",
                           "max_people"))
+        for k, a in arrays.items():
+            if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+                raise CheckpointError(f"{path}: array {k!r} has values that are not finite")
+        if "normalizer/std" in arrays and not np.all(arrays["normalizer/std"] > 0):
+            raise CheckpointError(f"{path}: array 'normalizer/std' must be positive (it divides the inputs)")
+        mp = m["max_people"]
+        if isinstance(mp, bool) or not isinstance(mp, int) or mp < 1:
+            raise CheckpointError(f"{path}: max_people must be a whole number of at least 1, got {mp!r}")
+        for k in ("D", "stride"):
+            v = m[k]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < float("inf"):
+                raise CheckpointError(f"{path}: {k} must be a positive number of metres, got {v!r}")
+        for k in ("config", "history", "net_config", "grid", "decoders"):
+            if not isinstance(m[k], dict):
+                raise CheckpointError(f"{path}: {k} must be a mapping, got {type(m[k]).__name__}")
         try:
             nc = dict(m["net_config"])
             net = OSpaceNet(**{**nc, "widths": tuple(nc["widths"])})

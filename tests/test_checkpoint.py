@@ -122,6 +122,50 @@ def test_the_manifest_and_the_arrays_are_checked(tmp_path):
         ospace_lib.load(broken)
 
 
+def test_manifest_fields_of_the_wrong_type_are_refused_naming_the_file(tmp_path):
+    """Every field a detector rebuilds itself from, given the wrong type or a value out of
+    range, ends in a CheckpointError that names the file (never a TypeError or a
+    detector that loads and predicts nothing; DANTE's cases are in test_dante)."""
+    aff = ospace_lib.pretrained("affinity").save(tmp_path / "aff.npz")
+    hm = ospace_lib.pretrained("anyroom").save(tmp_path / "hm.npz")
+    n = len(read_checkpoint(aff)[1]["left"])
+    cases = [
+        (aff, lambda m: {**m, "features": 5}, None, "TypeError"),
+        (aff, lambda m: {**m, "forest": []}, None, "AttributeError"),
+        (aff, lambda m: {**m, "history": None}, None, "history must be a mapping"),
+        (aff, lambda m: {**m, "T": "0.5"}, None, "T must be"),
+        (aff, lambda m: {**m, "params": {**m["params"], "stride": -1}}, None, "stride"),
+        # a child that points back to its parent: a loop, not a tree
+        (aff, None, lambda a: {**a, "left": np.where(np.arange(n) == 1, 0, a["left"])}, "tree arrays are inconsistent"),
+        (hm, lambda m: {**m, "config": [1]}, None, "config must be a mapping"),
+        (hm, lambda m: {**m, "max_people": "x"}, None, "max_people must be"),
+        (hm, lambda m: {**m, "D": -1}, None, "D must be a positive number"),
+        (hm, None, lambda a: {**a, "normalizer/std": np.zeros_like(a["normalizer/std"])}, "must be positive"),
+        (hm, None, lambda a: {**a, "net/head.0.bias": np.full_like(a["net/head.0.bias"], np.nan)}, "not finite"),
+    ]
+    for k, (src, man, arr, message) in enumerate(cases):
+        path = _rewrite(src, tmp_path / f"case{k}.npz", man, arr)
+        for loader in (ospace_lib.load, type(ospace_lib.load(src)).load):
+            with pytest.raises(CheckpointError, match=f"case{k}.npz: .*{message}"):
+                loader(path)
+
+
+def test_a_damaged_entry_is_refused_naming_the_file(tmp_path):
+    """One flipped byte inside an array (the zip's CRC no longer matches) or the manifest."""
+    good = ospace_lib.pretrained("affinity").save(tmp_path / "good.npz")
+    data = good.read_bytes()
+    for entry in ("right.npy", "manifest.json"):
+        with zipfile.ZipFile(good) as z:
+            info = z.getinfo(entry)
+        # the entry's data start after its 30-byte local header, name and extra field
+        start = info.header_offset + 30 + len(info.filename) + len(info.extra)
+        at = start + info.compress_size // 2
+        bad = tmp_path / f"flip-{entry}.npz"
+        bad.write_bytes(data[:at] + bytes([data[at] ^ 0xFF]) + data[at + 1:])
+        with pytest.raises(CheckpointError, match=f"flip-{entry}.npz: a damaged checkpoint"):
+            ospace_lib.load(bad)
+
+
 def test_no_object_arrays_can_be_written(tmp_path):
     with pytest.raises(TypeError, match="cannot go in a checkpoint"):
         write_checkpoint(tmp_path / "x.npz", "ospace-affinity", {}, {"a": np.array([object()])})

@@ -209,6 +209,8 @@ HOSTILE = [
     ("thresholds", lambda m: _set(m, "thresholds", {"2/3": 0.5}), None, "thresholds"),
     ("features", lambda m: _set(m, "features", ["x", "y"]), None, "person features"),
     ("missing", lambda m: m.pop("state"), None, "lacks"),
+    ("features type", lambda m: _set(m, "features", 5), None, "bad.npz: .*TypeError"),
+    ("state type", lambda m: _set(m, "state", 5), None, "bad.npz: .*TypeError"),
     ("extra array", None, lambda a: a.update({"net.extra": np.zeros(3, np.float32)}), "extra"),
     ("missing array", None, lambda a: a.pop("net.out.weight"), "missing"),
     ("shape", None, lambda a: a.update({"net.out.weight": np.zeros((1, 3), np.float32)}), "float32"),

@@ -332,12 +332,14 @@ class _Forest:
 
     @classmethod
     def from_arrays(cls, arrays: dict, depth, baseline, n_features: int, where="") -> "_Forest":
-        """The forest of a checkpoint's arrays, refused unless every index is in range."""
+        """The forest of a checkpoint's arrays, refused unless every index is in range and
+        every child comes after its parent (a leaf points to itself), as the trees are written."""
         f = cls(*(arrays[k] for k in cls.ARRAYS), depth, baseline)
         n = len(f.feature)
         ok = (all(getattr(f, k).ndim == 1 and len(getattr(f, k)) == n for k in ("threshold", "left", "right", "value"))
               and f.roots.ndim == 1 and len(f.roots) > 0 and 0 < f.depth < 64 and np.isfinite(f.baseline)
               and all(np.all((a >= 0) & (a < n)) for a in (f.left, f.right, f.roots))
+              and all(np.all((a == np.arange(n)) | (a > np.arange(n))) for a in (f.left, f.right))
               and np.all((f.feature >= 0) & (f.feature < n_features)) and np.all(np.isfinite(f.value))
               and not np.any(np.isnan(f.threshold)))
         if not ok:
@@ -513,6 +515,13 @@ class AffinityDetector(Detector):
         self.gcff_grid = tuple((float(s), float(m)) for s, m in gcff_grid)
         self.gcff_iter = int(gcff_iter)
         self.seed = int(seed)
+        if not (self.max_iter >= 1 and 0 < self.learning_rate < np.inf and 0 < self.stride < np.inf
+                and self.gcff_iter >= 1 and self.gcff_grid
+                and all(0 < v < np.inf for setting in self.gcff_grid for v in setting)):
+            raise ValueError("max_iter and gcff_iter must be at least 1, and learning_rate, stride and every "
+                             f"GCFF setting of gcff_grid positive finite numbers; got max_iter={self.max_iter}, "
+                             f"learning_rate={self.learning_rate}, stride={self.stride}, gcff_iter={self.gcff_iter}, "
+                             f"gcff_grid={self.gcff_grid}")
         self.classifier_ = None
         self._forest = None
         self.thresholds_ = {"2/3": 0.5, "1": 0.5}
@@ -822,6 +831,8 @@ class AffinityDetector(Detector):
             raise CheckpointError(str(e) if str(path) in str(e) else f"{path}: bad tree arrays ({e})") from None
         det.thresholds_ = thresholds
         det.T = manifest.get("T", "2/3")
+        if not isinstance(manifest["history"], dict):
+            raise CheckpointError(f"{path}: history must be a mapping, got {type(manifest['history']).__name__}")
         det.history = manifest["history"]
         cal = manifest.get("calibration")
         if cal is not None:
