@@ -35,13 +35,13 @@ def cmd_fetch(args):
 def _adapt_frames(ds, spec):
     """The annotated frames ``--adapt-frames A:B`` names (a slice over the annotated frames
     in time order, whichever frames were loaded), or a one-line error."""
-    from .predictions import parse_frames
+    from .predictions import check_frames, parse_frames
 
+    annotated = [f for f in ds.frames if f.annotated]
     try:
-        sl = parse_frames(spec)
+        sl = check_frames(parse_frames(spec), len(annotated), "--adapt-frames", f"annotated frames of {ds.name}")
     except ValueError as e:
         raise CliError(str(e).replace("--frames", "--adapt-frames")) from None
-    annotated = [f for f in ds.frames if f.annotated]
     frames = annotated[sl]
     if not frames:
         raise CliError(f"--adapt-frames {spec} selects no frame of {ds.name} ({len(annotated)} annotated frames)")

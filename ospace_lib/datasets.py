@@ -100,8 +100,8 @@ class Frame:
         where = f"frame {self.timestamp!r}"
         # the raw yaw is checked (units included) before it is wrapped: 270 degrees wrapped
         # to radians would no longer look like degrees
-        xy, yaw = check_positions(self.xy, self.yaw, where=where, check_units=check_units)
         try:
+            xy, yaw = check_positions(self.xy, self.yaw, where=where, check_units=check_units)
             ids = check_ids(self.ids, len(xy))
         except ValueError as e:
             raise ValueError(f"{where}: {e}") from None
@@ -367,12 +367,16 @@ def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
 
     index = {}
     for k, t in enumerate(ts.tolist()):
+        if not isinstance(t, (int, float)) or not np.isfinite(t):
+            raise DatasetError(f"{fpath}: frame {k + 1}: timestamp {t!r} is not a finite number")
         if t in index:
             raise DatasetError(f"{fpath}: frame {k + 1}: timestamp {t} appears twice")
         index[t] = k
     groups_at = {}
     for k, (t, cell) in enumerate(zip(gts.tolist(), gt)):
         where = f"annotated frame {k + 1} (timestamp {t})"
+        if not isinstance(t, (int, float)) or not np.isfinite(t):
+            raise DatasetError(f"{gpath}: annotated frame {k + 1}: timestamp {t!r} is not a finite number")
         if t not in index:
             raise DatasetError(f"{gpath}: {where}: no features with that timestamp in {fpath.name}")
         try:
@@ -438,7 +442,10 @@ def _parse_id(tok, src, where):
     m = _ID.match(tok)
     if not m:
         raise DatasetError(f"{src}: {where}: expected a person id like ID_001, got {tok!r}")
-    return int(m.group(1))
+    v = int(m.group(1))
+    if v > np.iinfo(np.int64).max:
+        raise DatasetError(f"{src}: {where}: person id {tok!r} is too large (ids must fit in 64 bits)")
+    return v
 
 
 def _parse_float(tok, src, where, what):
@@ -446,6 +453,14 @@ def _parse_float(tok, src, where, what):
         return float(tok)
     except ValueError:
         raise DatasetError(f"{src}: {where}: {what} {tok!r} is not a number") from None
+
+
+def _parse_timestamp(tok, src, where) -> float:
+    """A timestamp token's value: a finite number (``1`` and ``1.0`` are the same time)."""
+    v = _parse_float(tok, src, where, "timestamp")
+    if not np.isfinite(v):
+        raise DatasetError(f"{src}: {where}: timestamp {tok!r} is not a finite number")
+    return v
 
 
 def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> Dataset:
@@ -465,7 +480,7 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
     for n, toks in lines:
         where = f"line {n}"
         ts = toks[0]
-        _parse_float(ts, fpath, where, "timestamp")
+        _parse_timestamp(ts, fpath, where)
         body = [t for t in toks[1:] if t != "fake"]
         starts = [k for k, t in enumerate(body) if t.startswith("ID_")]
         if not starts or starts[0] != 0:
@@ -496,7 +511,7 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
                 continue
             where = f"line {n}"
             ts = toks[0]
-            _parse_float(ts, gpath, where, "timestamp")
+            key = _parse_timestamp(ts, gpath, where)
             groups, cur = [], None
             for t in toks[1:]:
                 if t == "<":
@@ -515,24 +530,27 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
                     cur.append(_parse_id(t, gpath, where))
             if cur is not None:
                 raise DatasetError(f"{gpath}: {where}: group not closed with '>'")
-            if ts in groups_at:
-                raise DatasetError(f"{gpath}: {where}: timestamp {ts} annotated twice")
-            groups_at[ts] = (tuple(groups), where)
+            if key in groups_at:
+                raise DatasetError(f"{gpath}: {where}: timestamp {ts} annotated twice (first on "
+                                   f"{groups_at[key][1]})")
+            groups_at[key] = (tuple(groups), where, ts)
 
+    # timestamps are matched by their value, as prediction files match them: 1 and 1.0 are one time
     feat_ts = {}
     for n, ts, *_ in rows:
-        if ts in feat_ts:
-            raise DatasetError(f"{fpath}: line {n}: timestamp {ts} appears twice (first on line {feat_ts[ts]})")
-        feat_ts[ts] = n
-    for ts, (_, where) in groups_at.items():
-        if ts not in feat_ts:
+        key = float(ts)
+        if key in feat_ts:
+            raise DatasetError(f"{fpath}: line {n}: timestamp {ts} appears twice (first on line {feat_ts[key]})")
+        feat_ts[key] = n
+    for key, (_, where, ts) in groups_at.items():
+        if key not in feat_ts:
             raise DatasetError(f"{gpath}: {where}: timestamp {ts} has no line in {fpath.name}")
 
     frames, notes, units = [], [], _UnitsTally(fpath)
     for n, ts, ids, xy, yaw in rows:
         groups = None
-        if ts in groups_at:
-            groups, gwhere = groups_at[ts]
+        if float(ts) in groups_at:
+            groups, gwhere, _ = groups_at[float(ts)]
             groups = _check_groups(gpath, gwhere, ids, groups, notes)
         elif annotated_only:
             continue

@@ -7,14 +7,15 @@ can be matched back to the annotated frames and re-scored at any time.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Sequence
 
 from .datasets import Dataset
-from .metrics import Score, score_both
+from .metrics import score_both
 
 __all__ = ["PredictionError", "write_predictions", "read_predictions", "groups_for_frames",
-           "score_prediction_file", "parse_frames"]
+           "score_prediction_file", "parse_frames", "check_frames"]
 
 
 class PredictionError(ValueError):
@@ -50,21 +51,50 @@ def read_predictions(path) -> dict:
     if not path.is_file():
         raise PredictionError(f"{path}: prediction file not found")
     out = {}
-    with open(path, encoding="utf-8") as fh:
-        for n, line in enumerate(fh, 1):
-            if not line.strip():
-                continue
-            try:
-                rec = json.loads(line)
-                ts, gs = rec["timestamp"], rec["groups"]
-                groups = [tuple(int(m) for m in g) for g in gs]
-            except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
-                raise PredictionError(f"{path}: line {n}: not a prediction record ({type(e).__name__}: {e})") from None
-            k = _key(ts)
-            if k in out:
-                raise PredictionError(f"{path}: line {n}: timestamp {ts} appears twice")
-            out[k] = groups
+    try:
+        with open(path, encoding="utf-8") as fh:
+            lines = list(enumerate(fh, 1))
+    except UnicodeDecodeError as e:
+        raise PredictionError(f"{path}: not a text file of JSON lines ({e})") from None
+    for n, line in lines:
+        if not line.strip():
+            continue
+        where = f"{path}: line {n}"
+        try:
+            rec = json.loads(line)
+            ts, gs = rec["timestamp"], rec["groups"]
+        except (json.JSONDecodeError, KeyError, TypeError) as e:
+            raise PredictionError(f"{where}: not a prediction record ({type(e).__name__}: {e})") from None
+        groups = _check_groups(gs, where)
+        if isinstance(ts, bool) or not isinstance(ts, (int, float, str)) or (
+                isinstance(ts, float) and not math.isfinite(ts)):
+            raise PredictionError(f"{where}: timestamp {ts!r} is neither a finite number nor a string")
+        k = _key(ts)
+        if k in out:
+            raise PredictionError(f"{where}: timestamp {ts} appears twice")
+        out[k] = groups
     return out
+
+
+def _check_groups(gs, where) -> list:
+    """A record's ``groups`` as tuples of int ids: a list of lists of whole numbers, each
+    person in one group at most (as the annotations are)."""
+    if not isinstance(gs, list) or not all(isinstance(g, list) for g in gs):
+        raise PredictionError(f"{where}: groups must be a list of lists of person ids, got {gs!r}")
+    groups, seen = [], set()
+    for g in gs:
+        ids = []
+        for m in g:
+            if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m != int(m):
+                raise PredictionError(f"{where}: person id {m!r} is not a whole number (in group {g!r})")
+            ids.append(int(m))
+        twice = sorted({m for m in ids if ids.count(m) > 1} | (set(ids) & seen))
+        if twice:
+            raise PredictionError(f"{where}: person(s) {twice} in more than one place (group {g!r}); "
+                                  "each person belongs to one group at most")
+        seen.update(ids)
+        groups.append(tuple(ids))
+    return groups
 
 
 def groups_for_frames(preds: dict, frames: Sequence, source="predictions") -> list:
@@ -91,8 +121,31 @@ def parse_frames(spec: str | None) -> slice:
     return slice(a, b)
 
 
+def check_frames(frames: slice, n: int, what: str = "--frames", of: str = "frames") -> slice:
+    """``frames`` (from :func:`parse_frames`) unchanged if its bounds lie within ``n``
+    frames (from ``-n`` to ``n``, as Python counts), else a ValueError naming ``what``
+    and ``of`` (what the ``n`` frames are): a range past the end is a mistake to report,
+    not one to clip silently."""
+    bad = [v for v in (frames.start, frames.stop) if v is not None and not -n <= v <= n]
+    if bad:
+        a, b = ("" if v is None else v for v in (frames.start, frames.stop))
+        raise ValueError(f"{what} {a}:{b} reaches past the {n} {of} (bounds run from {-n} to {n})")
+    return frames
+
+
 def score_prediction_file(dataset: Dataset, pred_file, frames: slice = slice(None)) -> dict:
-    """Score a prediction file on ``dataset.frames[frames]``: ``{"frames", "T=2/3", "T=1"}``."""
+    """Score a prediction file on ``dataset.frames[frames]``: ``{"frames", "T=2/3", "T=1"}``.
+
+    Raises
+    ------
+    PredictionError
+        If ``frames`` reaches past the dataset's frames or selects none, the file is
+        malformed (naming its line) or lacks a frame.
+    """
+    try:
+        check_frames(frames, len(dataset.frames), "frames", f"frames of {dataset.name}")
+    except ValueError as e:
+        raise PredictionError(str(e)) from None
     sel = dataset.frames[frames]
     if not sel:
         raise PredictionError(f"frames {frames.start}:{frames.stop} select no frame of {dataset.name} ({len(dataset)} frames)")

@@ -58,6 +58,42 @@ def test_errors_are_one_line_and_nonzero(tmp_path, cocktail):
     assert code == 2 and "no published GCFF parameters" in err
 
 
+@pytest.mark.parametrize("record,message", [
+    ('{"timestamp": TS, "groups": [[1.7, 2.2]]}', "line 1: person id 1.7 is not a whole number"),
+    ('{"timestamp": TS, "groups": ["12", "34"]}', "line 1: groups must be a list of lists"),
+    ('{"timestamp": TS, "groups": [[true, 2]]}', "line 1: person id True is not a whole number"),
+    ('{"timestamp": TS, "groups": [[1, 2, 3], [3, 4]]}', r"line 1: person\(s\) \[3\] in more than one place"),
+    ('{"timestamp": TS, "groups": [[1, 1]]}', r"line 1: person\(s\) \[1\] in more than one place"),
+    ('{"timestamp": NaN, "groups": []}', "line 1: timestamp nan is neither a finite number"),
+])
+def test_a_malformed_prediction_record_names_its_file_and_line(tmp_path, cocktail, record, message):
+    """A record that cannot be what a detector wrote is refused, not truncated or read
+    character by character into ids that happen to score."""
+    from ospace_lib.predictions import PredictionError, read_predictions
+
+    path = tmp_path / "p.jsonl"
+    path.write_text(record.replace("TS", json.dumps(cocktail[0].timestamp)) + "\n")
+    with pytest.raises(PredictionError, match=f"p.jsonl: {message}"):
+        read_predictions(path)
+    path.write_bytes(b"\xff\xfe not text\n")
+    with pytest.raises(PredictionError, match="p.jsonl: not a text file"):
+        read_predictions(path)
+
+
+def test_frame_ranges_past_the_end_are_refused(tmp_path, cocktail):
+    """``--frames`` and ``--adapt-frames`` beyond the dataset are errors, not silently clipped."""
+    out = tmp_path / "p.jsonl"
+    assert main(["predict", "--method", "gcff", "--data", "CocktailParty", "--out", str(out)]) == 0
+    for spec in ("0:1000", "-1000:"):
+        code, _, err = run("score", "--data", "CocktailParty", "--pred", str(out), f"--frames={spec}")
+        assert code == 2 and err.count("\n") == 1 and "reaches past the 320 frames of CocktailParty" in err
+    code, _, err = run("predict", "--method", "gcff", "--data", "CocktailParty", "--adapt-frames", "0:1000",
+                       "--out", str(tmp_path / "o.jsonl"))
+    assert code == 2 and "--adapt-frames 0:1000 reaches past the 320 annotated frames of CocktailParty" in err
+    code, out_, _ = run("score", "--data", "CocktailParty", "--pred", str(out), "--frames=-32:", "--compact")
+    assert code == 0 and json.loads(out_)["frames"] == [288, 320]
+
+
 def test_predict_with_a_pretrained_name_and_a_refused_checkpoint(tmp_path, cocktail, capsys):
     import ospace_lib
 

@@ -252,6 +252,17 @@ def test_dsutils_small_and_padding(tmp_path):
     ("1.0 ID_001 1 2 0.5\n", "1.0 < ID_001 \n", r"group_names.txt: line 1: group not closed"),
     ("1.0 ID_001 1 2 0.5\n", "1.0 ID_001 >\n", r"group_names.txt: line 1: id 'ID_001' outside"),
     ("1.0 ID_001 1 2 0.5\n", "1.0 < ID_001 >\n5.0 < ID_001 >\n", r"group_names.txt: line 2: timestamp 5.0 has no line"),
+    ("1.0 ID_001 1 2 0.5\nnan ID_001 1 2 0.5\n", "1.0 < ID_001 >\n",
+     r"features.txt: line 2: timestamp 'nan' is not a finite number"),
+    ("1.0 ID_001 1 2 0.5\n", "1.0 < ID_001 >\ninf < ID_001 >\n",
+     r"group_names.txt: line 2: timestamp 'inf' is not a finite number"),
+    ("1.0 ID_99999999999999999999999 1 2 0.5\n", "1.0 < ID_001 >\n",
+     r"features.txt: line 1: person id 'ID_99999999999999999999999' is too large"),
+    # one time spelled two ways is one time: a second line for it, not a second frame
+    ("1 ID_001 1 2 0.5\n1.0 ID_001 1 2 0.5\n", "1 < ID_001 >\n",
+     r"features.txt: line 2: timestamp 1.0 appears twice \(first on line 1\)"),
+    ("1.0 ID_001 1 2 0.5\n", "1 < ID_001 >\n1.0 < ID_001 >\n",
+     r"group_names.txt: line 2: timestamp 1.0 annotated twice \(first on line 1\)"),
 ])
 def test_bad_dsutils_lines(tmp_path, feats, groups, match):
     d = _ds(tmp_path, feats, groups)
@@ -259,9 +270,24 @@ def test_bad_dsutils_lines(tmp_path, feats, groups, match):
         load_dataset(d)
 
 
+def test_timestamps_match_by_value_as_prediction_files_do(tmp_path):
+    """``01`` in features.txt is the frame that group_names.txt calls ``1``."""
+    d = _ds(tmp_path, "01 ID_001 1 2 0.5 ID_002 2 2 3.5\n2 ID_001 1 2 0.5\n", "1 < ID_001 ID_002 >\n2.0 < ID_001 >\n")
+    ds = load_dataset(d)
+    assert [f.groups for f in ds] == [((1, 2),), ((1,),)]
+
+
+def test_a_mat_timestamp_must_be_finite(tmp_path):
+    d = _gcff(tmp_path, [GOOD, GOOD], [[[1, 2]]], ts=[1.0, np.nan], gts=[1.0])
+    with pytest.raises(DatasetError, match=r"features.mat: frame 2: timestamp nan is not a finite number"):
+        load_dataset(d)
+
+
 def test_frame_validation():
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="frame 0: 1 positions but 2 orientations"):
         Frame(timestamp=0, ids=[1, 2], xy=[[0, 0]], yaw=[0, 0])
+    with pytest.raises(ValueError, match=r"frame 12.5: positions and orientations must be finite"):
+        Frame(timestamp=12.5, ids=[1, 2], xy=[[0, np.nan], [1, 0]], yaw=[0, 3])
     f = Frame(timestamp=0, ids=[1, 2, 3], xy=np.zeros((3, 2)), yaw=[0, 0, 0], groups=((3, 1), (2,)))
     assert f.conversational_groups == [(3, 1)]
     assert f.group_labels().tolist() == [0, 1, 0]
