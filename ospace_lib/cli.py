@@ -67,7 +67,7 @@ def cmd_predict(args):
             g = start.tune(adapt, T=args.tuned_for or "2/3")
             print(f"GCFF tuned on {len(adapt)} frames for T={args.tuned_for or '2/3'}: stride {g.stride} m, "
                   f"mdl {g.mdl} m²", file=sys.stderr)
-            groups = g.predict_frames(ds.frames)
+            groups = _named(ds, lambda: g.predict_frames(ds.frames))
         else:
             stride = args.stride if args.stride is not None else ds.stride
             mdl = args.mdl if args.mdl is not None else ds.mdl
@@ -75,7 +75,7 @@ def cmd_predict(args):
                 raise CliError(f"{ds.name} has no published GCFF parameters (settings_gc.mat); give --stride and "
                                f"--mdl (in a new room, say Cocktail Party's --stride {FIXED_GCFF['stride']} "
                                f"--mdl {FIXED_GCFF['mdl']}), or --adapt-frames A:B to tune them on labelled frames")
-            groups = GCFF(stride=stride, mdl=mdl).predict_frames(ds.frames)
+            groups = _named(ds, lambda: GCFF(stride=stride, mdl=mdl).predict_frames(ds.frames))
     elif args.method in ("model", "dante"):
         if not args.model:
             what = "a DANTE checkpoint (from train --method dante)" if args.method == "dante" else \
@@ -104,11 +104,27 @@ def cmd_predict(args):
             det = det.adapt(adapt) if adapt is not None else det.calibrate(ds.frames)
             how = f"adapted on {len(adapt)} frames" if adapt is not None else f"calibrated on {len(ds.frames)} unlabelled frames"
             print(f"{how}: cuts {det.thresholds_}", file=sys.stderr)
-        groups = det.predict_frames(ds)
+        groups = _named(ds, lambda: det.predict_frames(ds))
     else:  # argparse restricts choices
         raise CliError(f"unknown method {args.method!r}")
     write_predictions(args.out, ds.frames, groups)
     print(f"wrote {len(ds.frames)} frames to {args.out}", file=sys.stderr)
+
+
+def _named(ds, detect):
+    """``detect()``, with a ValueError it raises (a frame with more people than a model's
+    slots, wider than its canvas, positions too large for its features) reported as one
+    line that names the recording; the library's own message names the frame."""
+    from .checkpoint import CheckpointError
+    from .datasets import DatasetError
+    from .predictions import PredictionError
+
+    try:
+        return detect()
+    except (CliError, DatasetError, PredictionError, CheckpointError):
+        raise
+    except ValueError as e:
+        raise CliError(f"{ds.path or ds.name}: {e}") from None
 
 
 def cmd_score(args):
@@ -138,7 +154,7 @@ def cmd_train(args):
 
         if args.weighted:
             raise CliError("--weighted is the paper model's data-imbalance experiment; DANTE has no such option")
-        kw = {"seed": args.seed} | ({"max_epochs": args.epochs} if args.epochs else {})
+        kw = {"seed": args.seed} | ({"max_epochs": args.epochs} if args.epochs is not None else {})
         det = DanteDetector(**kw).fit(train, val)
         det.T = args.tune_T
         det.save(args.out)
@@ -153,7 +169,7 @@ def cmd_train(args):
 
     cfg = TrainConfig(seed=args.seed, weighted=args.weighted, tune_T=args.tune_T,
                       D=ds.stride if ds.stride else 0.7)
-    if args.epochs:
+    if args.epochs is not None:
         cfg.epochs = args.epochs
     det = fit(train, val, ds.extent, dataset_room_image(ds, train), cfg, source=ds.name)
     det.save(args.out)
@@ -175,6 +191,17 @@ def cmd_reproduce(args):
     from .experiments.reproduce import reproduce
 
     reproduce(out=Path(args.out), quick=args.quick, beyond=not args.paper_only)
+
+
+def _at_least_one(text: str) -> int:
+    """An argparse type: a whole number of at least 1 (argparse reports anything else as a usage error)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    return v
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -227,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--weighted", action="store_true", help="paper: weight multi-group frames up (data-imbalance experiment)")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--tune-T", default="2/3", choices=["2/3", "1"], help="tune decoding for F1 at this T")
-    t.add_argument("--epochs", type=int, default=None, help="maximum epochs (default: the library's)")
+    t.add_argument("--epochs", type=_at_least_one, default=None, help="maximum epochs (default: the library's)")
     t.set_defaults(func=cmd_train)
 
     pt = sub.add_parser("pretrain", help="rebuild the committed pair-affinity detector (under a minute)")

@@ -20,12 +20,13 @@ import os
 import re
 import warnings
 from dataclasses import InitVar, dataclass, field
+from typing import ClassVar
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
-from .validation import (UNIT_FIXES, UnitsWarning, _stacklevel_outside_library, check_ids, check_positions,
+from .validation import (MAX_POSITION, UNIT_FIXES, UnitsWarning, _stacklevel_outside_library, check_ids, check_positions,
                          units_problems, wrap_angle)
 
 __all__ = [
@@ -95,6 +96,8 @@ class Frame:
     yaw: np.ndarray
     groups: tuple | None = None
     check_units: InitVar[bool] = True
+    #: Its units were checked (or the check waived) when it was built: detectors do not warn again.
+    units_checked: ClassVar[bool] = True
 
     def __post_init__(self, check_units):
         where = f"frame {self.timestamp!r}"
@@ -227,6 +230,10 @@ def _check_frame(src, where, ids, xy, yaw):
     if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(yaw))):
         bad = ids[~(np.isfinite(xy).all(axis=1) & np.isfinite(yaw))]
         raise DatasetError(f"{src}: {where}: non-finite position or orientation for id(s) {bad.tolist()}")
+    far = (np.abs(xy) > MAX_POSITION).any(axis=1) | (np.abs(yaw) > MAX_POSITION)
+    if far.any():
+        raise DatasetError(f"{src}: {where}: position or orientation beyond {MAX_POSITION:g} for id(s) "
+                           f"{ids[far].tolist()}")
     _check_ids(src, where, ids)
 
 
@@ -641,6 +648,8 @@ def load_dataset(name_or_path, *, annotated_only: bool = True, angle: str = "hea
     angle : {"head", "body"}
         Which orientation to use where a file has two (SALSA).
     """
+    if angle not in ("head", "body"):
+        raise ValueError(f"angle must be 'head' or 'body', got {angle!r}")
     folder = find_dataset(name_or_path)
     name = str(name_or_path) if str(name_or_path) in KNOWN_DATASETS else _name_for(folder)
     if (folder / "features.mat").is_file() or (folder / "groundtruth.mat").is_file():

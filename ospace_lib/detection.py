@@ -25,7 +25,7 @@ import numpy as np
 
 from .checkpoint import read_checkpoint, rebuild
 from .groups import labels_to_groups
-from .validation import check_positions
+from .validation import check_positions, frame_positions
 
 __all__ = ["Detection", "Detector", "T_KEYS", "t_key", "group_labels", "proposal_centres", "as_frames"]
 
@@ -228,7 +228,7 @@ class Detector:
         T = self._resolve_T(T)
         out = []
         for f in as_frames(frames):
-            xy, yaw = check_positions(f.xy, f.yaw)
+            xy, yaw = frame_positions(f)
             out.append(self._detect(xy, yaw, T).id_groups(f.ids))
         return out
 

@@ -94,7 +94,15 @@ class GroupDetector(Detector):
         return bool(self.config.get("scene_centred"))
 
     def _offsets(self, frames) -> list:
-        return [scene_offset(f.xy, self.grid.extent[2]) for f in frames]
+        from .features import _which
+
+        out = []
+        for f in frames:
+            try:
+                out.append(scene_offset(f.xy, self.grid.extent[2]))
+            except ValueError as e:
+                raise ValueError(_which(f, str(e))) from None
+        return out
 
     def to_canvas(self, frames) -> list:
         """Frames moved onto the detector's grid (identity unless scene-centred)."""
@@ -163,7 +171,8 @@ class GroupDetector(Detector):
         """
         from .datasets import Frame
 
-        f = Frame(timestamp=0, ids=np.arange(len(yaw)), xy=xy, yaw=yaw, check_units=False)  # predict checked them
+        # predict checked them; no timestamp, so that a message does not name one the caller never gave
+        f = Frame(timestamp=None, ids=np.arange(len(yaw)), xy=xy, yaw=yaw, check_units=False)
         hms, props = self.predict_outputs([f], room)
         hm = hms[0]
         (g,) = self.to_canvas([f])

@@ -69,6 +69,13 @@ class Normalizer:
         return cls(mean=np.asarray(s["mean"], float), std=np.asarray(s["std"], float))
 
 
+def _which(frame, what: str) -> str:
+    """``what`` (a message about one frame) led by the frame's timestamp; a frame of a bare
+    ``predict(xy, yaw)`` has none, and its caller names it (a tracker, by its timestamp)."""
+    ts = getattr(frame, "timestamp", None)
+    return what if ts is None else f"the frame at timestamp {ts!r}: {what}"
+
+
 def encode_scenes(frames: Sequence, normalizer: Normalizer, max_people: int = MAX_PEOPLE,
                   source: str = "") -> tuple[np.ndarray, np.ndarray]:
     """Encode frames as ``(N, M, 18)`` float32 features and an ``(N, M)`` boolean mask.
@@ -83,8 +90,8 @@ def encode_scenes(frames: Sequence, normalizer: Normalizer, max_people: int = MA
         p = f.n_people
         if p > max_people:
             where = f"{source}: " if source else ""
-            raise SlotError(f"{where}frame {k} (timestamp {f.timestamp}) has {p} people, more than the "
-                            f"{max_people} slots of the scene; build the model with max_people >= {p}")
+            raise SlotError(where + _which(f, f"{p} people, more than the {max_people} slots of the scene; "
+                                              f"build the model with max_people >= {p}"))
         if p:
             feats[k, :p, :2] = normalizer.transform(f.xy)
             feats[k, :p, 2:] = yaw_one_hot(f.yaw)

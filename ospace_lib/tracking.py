@@ -240,6 +240,8 @@ class GroupTracker:
         if calibrate and self.margin:
             raise ValueError("calibrate and margin together are not supported: the margin holds pairs at a fixed cut")
         self.calibrate = calibrate
+        if T not in (None, "2/3", "1"):
+            raise ValueError(f"T must be None, '2/3' or '1', got {T!r}")
         self.T = T
         self.reset()
 
@@ -253,6 +255,7 @@ class GroupTracker:
         self._linked = np.zeros(0, dtype=np.int64)  # margin: pair keys linked on the frame before
         self._seen = np.zeros(0, dtype=np.int64)    # margin: pair keys present on the frame before
         self._code = {}          # margin: tracker id -> a small number of its own, for the pair keys
+        self._last = None        # the timestamp of the last frame tracked
         self._average = InputAverage(self.average) if self.average > 1 else None
         if self.calibrate:
             from .beyond.adapt import OnlineCalibration
@@ -262,11 +265,28 @@ class GroupTracker:
             self._online = None
 
     # ------------------------------------------------------------------ one frame
+    def _admit(self, timestamp, ids) -> list:
+        """A frame's ids as ints, refused (a ValueError naming the frame) unless they are
+        distinct whole numbers and a numeric timestamp is finite and later than the last
+        frame's: a tracker takes each moment once, in time order (:meth:`reset` to start again)."""
+        if isinstance(timestamp, numbers.Real) and not isinstance(timestamp, bool):
+            if not np.isfinite(timestamp):
+                raise ValueError(f"frame {timestamp!r}: the timestamp is not a finite number")
+            if isinstance(self._last, numbers.Real) and not isinstance(self._last, bool) and timestamp <= self._last:
+                raise ValueError(f"frame {timestamp!r}: not after the last frame tracked ({self._last!r}); "
+                                 "frames come in time order, each once (reset() to start again)")
+        try:
+            return [int(i) for i in check_ids(ids)]
+        except ValueError as e:
+            raise ValueError(f"frame {timestamp!r}: {e}") from None
+
     def update(self, frame) -> TrackedFrame:
         """Track one frame (anything with ``ids``, ``xy``, ``yaw``; ``timestamp`` if it has one)."""
-        ids = [int(i) for i in np.asarray(frame.ids).reshape(-1)]
-        xy, yaw = frame.xy, frame.yaw
+        if not all(hasattr(frame, a) for a in ("ids", "xy", "yaw")):
+            raise ValueError(f"update takes a frame with ids, xy and yaw (a Frame); got {type(frame).__name__}")
         where = getattr(frame, "timestamp", None)
+        ids = self._admit(where, np.asarray(frame.ids).reshape(-1))
+        xy, yaw = frame.xy, frame.yaw
         if self._average is not None:
             xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {where!r}")
         if self._online is not None:
@@ -276,7 +296,10 @@ class GroupTracker:
             groups = self._online.update(Frame(timestamp=where, ids=ids, xy=xy, yaw=yaw,
                                                check_units=self._average is None))
             return self.observe(where, ids, [g for g in groups if len(g) >= 2])
-        det = self.detector.predict(xy, yaw, T=self.T)
+        try:
+            det = self.detector.predict(xy, yaw, T=self.T)
+        except ValueError as e:
+            raise type(e)(f"frame {where!r}: {e}") from None
         if self.margin:
             return self.observe_affinity(where, ids, det.extras["affinity"])
         return self.observe(where, ids, [tuple(ids[p] for p in g) for g in det.groups])
@@ -285,12 +308,10 @@ class GroupTracker:
         """Track one frame from the wrapped detector's pair probabilities ``affinity``
         (P, P), rows in the order of ``ids``: the hysteresis (``margin``), the detector's
         clustering, then :meth:`observe`. With ``margin=0`` the groups are the detector's own."""
-        ids = [int(i) for i in ids]
+        ids = self._admit(timestamp, ids)
         A = np.array(affinity, dtype=float)
         if A.shape != (len(ids), len(ids)):
             raise ValueError(f"frame {timestamp!r}: affinity has shape {A.shape}, expected ({len(ids)}, {len(ids)})")
-        if len(set(ids)) != len(ids):
-            raise ValueError(f"frame {timestamp!r}: ids are not unique")
         if not np.all(np.isfinite(A)):
             raise ValueError(f"frame {timestamp!r}: affinity has NaN or infinite entries")
         if self.margin:
@@ -302,12 +323,18 @@ class GroupTracker:
         """Track one frame whose groups are already known: ``ids``, everyone present
         (tracker ids), and ``groups``, sequences of those ids (say, another detector's
         output). :meth:`update` is ``observe`` on the wrapped detector's groups."""
-        ids = [int(i) for i in ids]
+        ids = self._admit(timestamp, ids)
         here = set(ids)
         groups = [tuple(sorted(int(p) for p in g)) for g in groups]
+        placed = set()
         for g in groups:
             if not set(g) <= here:
                 raise ValueError(f"frame {timestamp!r}: group {list(g)} has people not in the frame's ids")
+            twice = sorted((set(g) & placed) | {p for p in g if g.count(p) > 1})
+            if twice:
+                raise ValueError(f"frame {timestamp!r}: person(s) {twice} in more than one group; "
+                                 "each person belongs to one group at most")
+            placed.update(g)
         if self.smooth > 1:
             groups = self._smoothed(ids, groups)
         return self._assign(timestamp, groups)
@@ -374,6 +401,7 @@ class GroupTracker:
 
     # ------------------------------------------------------------------ ids and events
     def _assign(self, timestamp, groups) -> TrackedFrame:
+        self._last = timestamp
         cur = [frozenset(g) for g in groups]
         pairs = []
         for pi, (gid, pm) in enumerate(self._prev):
@@ -500,7 +528,7 @@ def _detector(method, ds):
 
 
 def cmd_track(args) -> None:
-    from .datasets import load_dataset
+    from .datasets import DatasetError, load_dataset
 
     ds = load_dataset(args.data, annotated_only=args.annotated_only, angle=args.angle)
     det = _detector(args.method, ds)
@@ -510,5 +538,9 @@ def cmd_track(args) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", encoding="utf-8") as fh:
         for f in ds.frames:
-            fh.write(json.dumps(tracker.update(f).record()) + "\n")
+            try:
+                rec = tracker.update(f).record()
+            except ValueError as e:   # one line that names the recording (and, from update, the frame)
+                raise DatasetError(f"{ds.path or ds.name}: {e}") from None
+            fh.write(json.dumps(rec) + "\n")
     print(f"wrote {len(ds.frames)} frames to {out}", file=sys.stderr)

@@ -56,6 +56,11 @@ def wrap_angle(a):
     return np.where(w <= -np.pi, w + 2 * np.pi, w)
 
 
+#: The largest position (metres) or orientation (radians) a frame may hold: beyond it the
+#: pair features' squares overflow, and no room is a thousand kilometres wide.
+MAX_POSITION = 1e6
+
+
 def check_positions(xy, yaw, *, where: str | None = None, check_units: bool = True
                     ) -> tuple[np.ndarray, np.ndarray]:
     """One frame's positions and orientations as float arrays.
@@ -82,8 +87,8 @@ def check_positions(xy, yaw, *, where: str | None = None, check_units: bool = Tr
     Raises
     ------
     ValueError
-        If a value is not a finite number, the shapes are not (P, 2) and (P,), or the
-        lengths differ.
+        If a value is not a finite number or lies beyond :data:`MAX_POSITION`, the shapes
+        are not (P, 2) and (P,), or the lengths differ.
     """
     try:
         xy = np.asarray(xy, dtype=float)
@@ -100,11 +105,22 @@ def check_positions(xy, yaw, *, where: str | None = None, check_units: bool = Tr
         raise ValueError(f"{len(xy)} positions but {len(yaw)} orientations")
     if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(yaw))):
         raise ValueError("positions and orientations must be finite (no NaN or inf)")
+    if np.any(np.abs(xy) > MAX_POSITION) or np.any(np.abs(yaw) > MAX_POSITION):
+        raise ValueError(f"positions and orientations must lie within {MAX_POSITION:g} of 0 (metres, radians); "
+                         f"got {max(np.abs(xy).max(), np.abs(yaw).max()):g}")
     if check_units:
         for problem in units_problems(xy, yaw).values():
             warnings.warn(f"{where}: {problem}" if where else problem, UnitsWarning,
                           stacklevel=_stacklevel_outside_library())
     return xy, yaw
+
+
+def frame_positions(frame) -> tuple[np.ndarray, np.ndarray]:
+    """A frame's ``(xy, yaw)``, checked as :func:`check_positions` checks them; the units
+    of a :class:`~ospace_lib.Frame` are not checked again (they were when it was built, and
+    its loader warned once for the whole file), those of anything else with ``xy`` and
+    ``yaw`` are."""
+    return check_positions(frame.xy, frame.yaw, check_units=not getattr(frame, "units_checked", False))
 
 
 def _stacklevel_outside_library() -> int:

@@ -262,7 +262,7 @@ def test_cli_adapt_frames(tmp_path, load_named, capsys):
     assert main(["predict", "--method", "gcff", "--data", "CoffeeBreak/Seq2", "--adapt-frames", "0:10",
                  "--out", str(tmp_path / "g.jsonl")]) == 0
     assert "stride 0.5 m, mdl 3.0" in capsys.readouterr().err
-    for bad, says in (("ten", "A:B"), ("5:5", "selects no frame"), ("0:10:2", "A:B"), ("900:999", "selects no frame")):
+    for bad, says in (("ten", "A:B"), ("5:5", "selects no frame"), ("0:10:2", "A:B"), ("900:999", "reaches past the")):
         assert main(["predict", "--method", "gcff", "--data", "CoffeeBreak/Seq2", "--adapt-frames", bad,
                      "--out", str(tmp_path / "x.jsonl")]) == 2
         err = capsys.readouterr().err

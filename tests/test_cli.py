@@ -94,6 +94,34 @@ def test_frame_ranges_past_the_end_are_refused(tmp_path, cocktail):
     assert code == 0 and json.loads(out_)["frames"] == [288, 320]
 
 
+def _recording(folder, people):
+    """A folder of two unannotated frames (timestamps 7 and 8), ``people`` rows of (x, y, yaw)
+    in the first, two people in the second."""
+    folder.mkdir()
+    row = lambda ps: " ".join(f"ID_{k + 1} {x} {y} {a}" for k, (x, y, a) in enumerate(ps))
+    (folder / "features.txt").write_text(f"7 {row(people)}\n8 {row([(0, 0, 0), (1.2, 0, 3.1)])}\n")
+    return folder
+
+
+def test_a_frame_a_detector_cannot_take_names_the_recording_and_the_frame(tmp_path):
+    """More people than the heatmap model's slots, or wider apart than its canvas: one line
+    naming the folder and the frame's timestamp, from predict and from track."""
+    crowd = _recording(tmp_path / "crowd", [(k % 6, k // 6, 0.5) for k in range(30)])
+    wide = _recording(tmp_path / "wide", [(0, 0, 0), (1, 0, 3), (19, 0, 0), (20, 0, 3)])
+    for folder, message in ((crowd, "30 people, more than the 25 slots"), (wide, "the people span")):
+        code, _, err = run("predict", "--method", "model", "--model", "anyroom", "--data", str(folder), "--all-frames",
+                           "--out", str(tmp_path / "o.jsonl"))
+        assert code == 2 and err.count("\n") == 1 and f"{folder}: the frame at timestamp 7: {message}" in err, err
+        code, _, err = run("track", "--method", "anyroom", "--data", str(folder), "--out", str(tmp_path / "t.jsonl"))
+        assert code == 2 and err.count("\n") == 1 and f"{folder}: frame 7: {message}" in err, err
+    # a position no room has (its squares would overflow the features): refused as the file is read
+    huge = _recording(tmp_path / "huge", [(0, 0, 0), (1.2, 0, 3.1), (1e300, 5, 1)])
+    code, _, err = run("predict", "--method", "model", "--model", "affinity", "--data", str(huge), "--all-frames",
+                       "--out", str(tmp_path / "o.jsonl"))
+    assert code == 2 and err.count("\n") == 1, err
+    assert "features.txt: line 1: position or orientation beyond 1e+06 for id(s) [3]" in err
+
+
 def test_predict_with_a_pretrained_name_and_a_refused_checkpoint(tmp_path, cocktail, capsys):
     import ospace_lib
 

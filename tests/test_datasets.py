@@ -277,6 +277,12 @@ def test_timestamps_match_by_value_as_prediction_files_do(tmp_path):
     assert [f.groups for f in ds] == [((1, 2),), ((1,),)]
 
 
+def test_an_unknown_angle_is_refused_for_either_format(tmp_path):
+    d = _gcff(tmp_path, [GOOD], [[[1, 2]]])
+    with pytest.raises(ValueError, match="angle must be 'head' or 'body', got 'x'"):
+        load_dataset(d, angle="x")
+
+
 def test_a_mat_timestamp_must_be_finite(tmp_path):
     d = _gcff(tmp_path, [GOOD, GOOD], [[[1, 2]]], ts=[1.0, np.nan], gts=[1.0])
     with pytest.raises(DatasetError, match=r"features.mat: frame 2: timestamp nan is not a finite number"):

@@ -38,7 +38,7 @@ def test_scene_tensor_and_mask(cocktail):
 def test_too_many_people_is_a_clear_error():
     f = Frame(timestamp=42, ids=np.arange(26), xy=np.random.default_rng(0).random((26, 2)), yaw=np.zeros(26))
     n = Normalizer(mean=np.zeros(2), std=np.ones(2))
-    with pytest.raises(SlotError, match=r"SALSA: frame 0 \(timestamp 42\) has 26 people, more than the 25 slots"):
+    with pytest.raises(SlotError, match=r"SALSA: the frame at timestamp 42: 26 people, more than the 25 slots"):
         encode_scenes([f], n, source="SALSA")
     x, m = encode_scenes([f], n, max_people=30)
     assert m.sum() == 26

@@ -131,6 +131,27 @@ def test_observe_tracks_groups_from_elsewhere_and_checks_them():
         GroupTracker(MODEL, memory=-1)
 
 
+def test_a_tracker_refuses_frames_it_cannot_take():
+    """Frames out of time order or twice, a person in two groups, repeated ids, a NaN
+    timestamp, something that is not a frame, an unknown T: each a ValueError naming the
+    frame, and the tracker's state is as before (the next good frame tracks on)."""
+    tr = GroupTracker(MODEL)
+    first = tr.observe(10, [1, 2, 3], [(1, 2)])
+    bad = [(lambda: tr.observe(10, [1, 2, 3], [(1, 2)]), r"frame 10: not after the last frame tracked \(10\)"),
+           (lambda: tr.observe(9, [1, 2, 3], [(1, 2)]), "frame 9: not after"),
+           (lambda: tr.observe(11, [1, 2, 3], [(1, 2), (2, 3)]), r"frame 11: person\(s\) \[2\] in more than one group"),
+           (lambda: tr.observe(11, [1, 1, 3], [(1, 3)]), "frame 11: .*duplicate"),
+           (lambda: tr.observe(float("nan"), [1, 2], [(1, 2)]), "frame nan: the timestamp is not a finite number"),
+           (lambda: tr.update(None), "update takes a frame with ids, xy and yaw"),
+           (lambda: tr.update((1, 2)), "update takes a frame"),
+           (lambda: GroupTracker(MODEL, T="0.5"), "T must be None, '2/3' or '1'")]
+    for call, message in bad:
+        with pytest.raises(ValueError, match=message):
+            call()
+    nxt = tr.observe(11, [1, 2, 3], [(1, 2)])
+    assert [g.id for g in nxt.groups] == [g.id for g in first.groups] and nxt.events == []
+
+
 def test_causal_output_at_t_does_not_depend_on_later_frames(cocktail):
     frames = cocktail.frames[100:160]
     for smooth, memory in ((0, 0), (5, 0), (0, 15)):

@@ -238,3 +238,36 @@ def test_no_frame_of_the_real_datasets_looks_like_the_wrong_unit(name, annotated
     else:
         assert len(ds) > 20000  # Cocktail Party: every tracked frame, not only the annotated ones
     assert not [f.timestamp for f in ds if units_problems(f.xy, f.yaw)]
+
+
+def test_positions_beyond_any_room_are_refused():
+    """1e300 m is finite, but its square is not: refused at the boundary, not deep in the features."""
+    import ospace_lib
+
+    det = ospace_lib.pretrained("affinity")
+    with pytest.raises(ValueError, match="must lie within 1e\\+06 of 0"):
+        det.predict([[0, 0], [1.2, 0], [1e300, 5]], [0, 3.1, 1])
+
+
+def test_a_files_units_warning_comes_once_not_again_per_frame(tmp_path):
+    """A recording in centimetres: its loader warns once for the file; the detectors do not
+    warn again for each of its frames (a Frame's units were checked when it was built), but
+    do for arrays that never were."""
+    from types import SimpleNamespace
+
+    import ospace_lib
+
+    d = tmp_path / "cm"
+    d.mkdir()
+    (d / "features.txt").write_text("".join(f"{t} ID_1 0 0 0 ID_2 120 0 3.14 ID_3 500 500 1.0 ID_4 580 500 -2.0\n"
+                                            for t in range(1, 6)))
+    with pytest.warns(UnitsWarning) as caught:
+        ds = load_dataset(d, annotated_only=False)
+    assert len(caught) == 1 and "features.txt: positions look like centimetres" in str(caught[0].message)
+    for det in (ospace_lib.pretrained("affinity"), GCFF(stride=0.7, mdl=3.0)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", UnitsWarning)
+            assert len(det.predict_frames(ds)) == 5
+        bare = SimpleNamespace(ids=ds[0].ids, xy=ds[0].xy, yaw=ds[0].yaw)
+        with pytest.warns(UnitsWarning, match="centimetres"):
+            det.predict_frames([bare])

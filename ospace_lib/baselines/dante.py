@@ -66,7 +66,7 @@ from ..checkpoint import CheckpointError, build_detector, check_thresholds, regi
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 from ..metrics import T_ALL, T_CARD, Score, match_frame
-from ..validation import check_positions
+from ..validation import check_positions, frame_positions
 
 __all__ = ["pair_features", "mirror", "pair_targets", "dominant_sets", "groups_from_sets", "DanteDetector",
            "CHECKPOINT_KIND", "FEATURES", "THRESHOLDS", "DS_TOL", "DS_MAX_ITER", "DS_SUPPORT"]
@@ -722,7 +722,7 @@ class DanteDetector(Detector):
         probs = []
         with _torch_threads(self.threads):
             for f in frames:
-                xy, yaw = check_positions(f.xy, f.yaw)
+                xy, yaw = frame_positions(f)
                 probs.append(self._pair_probabilities(xy, yaw))
         return _frame_sets([f.n_people for f in frames], probs,
                            self.ds_tol, self.ds_max_iter, self.ds_support)

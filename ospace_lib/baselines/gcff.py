@@ -84,7 +84,7 @@ import warnings
 import numpy as np
 
 from .._compiled import speedups
-from ..validation import check_positions
+from ..validation import check_positions, frame_positions
 from ..detection import Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 
@@ -278,6 +278,12 @@ class GCFF(Detector):
         deprecated, use :meth:`predict_frames`.
         """
         if yaw is None:
+            # the deprecated batch call takes frames (a Dataset or a sequence of Frames); anything
+            # else is the one-frame call with its orientations missing, and fails as the others' does
+            if not (hasattr(xy, "frames") or (isinstance(xy, (list, tuple)) and xy
+                                              and all(hasattr(f, "xy") for f in xy))):
+                raise ValueError("predict(xy, yaw) needs positions (P, 2) and orientations (P,); "
+                                 f"got orientations None (and {type(xy).__name__} positions)")
             warnings.warn("GCFF.predict(frames) is deprecated: use GCFF.predict_frames(frames)",
                           DeprecationWarning, stacklevel=2)
             return self.predict_frames(xy)
@@ -287,7 +293,7 @@ class GCFF(Detector):
         """Each frame's groups as tuples of ids (two or more people), as
         :func:`~ospace_lib.groups.labels_to_groups` orders them."""
         self._resolve_T(T)
-        return [labels_to_groups(f.ids, self.partition(f.xy, f.yaw)) for f in as_frames(frames)]
+        return [labels_to_groups(f.ids, self.partition(*frame_positions(f), validate=False)) for f in as_frames(frames)]
 
     def predict_frame(self, xy, yaw, *, validate: bool = True) -> np.ndarray:
         """Deprecated name of :meth:`partition`."""

@@ -31,7 +31,7 @@ from .._compiled import speedups
 from ..baselines.gcff import GCFF, _split_segments
 from ..checkpoint import CheckpointError, build_detector, check_thresholds, register_kind, require, write_checkpoint
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
-from ..validation import check_positions
+from ..validation import check_positions, frame_positions
 from ..groups import labels_to_groups
 from ..metrics import score_both
 from ..neighbourhoods import close_pairs, components, triu_pairs
@@ -470,7 +470,7 @@ class FeatureCache:
         key = (id(frame), tuple(gcff_grid), gcff_iter)
         hit = self._store.get(key)
         if hit is None or hit[0] is not frame:
-            hit = (frame, pair_features(frame.xy, frame.yaw, gcff_grid, gcff_iter)[0])
+            hit = (frame, pair_features(*frame_positions(frame), gcff_grid, gcff_iter, validate=False)[0])
             self._store[key] = hit
         return hit[1]
 
@@ -579,7 +579,7 @@ class AffinityDetector(Detector):
     def _features(self, frame, cache=None):
         if cache is not None:
             return cache.features(frame, self.gcff_grid, self.gcff_iter)
-        return pair_features(frame.xy, frame.yaw, self.gcff_grid, self.gcff_iter)[0]
+        return pair_features(*frame_positions(frame), self.gcff_grid, self.gcff_iter, validate=False)[0]
 
     def _fitted(self):
         if self._forest is None:
@@ -621,9 +621,17 @@ class AffinityDetector(Detector):
         return self._probabilities(pair_features(xy, yaw, self.gcff_grid, self.gcff_iter)[0])
 
     def frame_probabilities(self, frames: Sequence, cache: FeatureCache | None = None) -> list:
-        """:meth:`pair_probabilities` of each frame."""
+        """:meth:`pair_probabilities` of each frame (a ValueError names the frame's timestamp)."""
+        from ..features import _which
+
         self._fitted()
-        return [self._probabilities(self._features(f, cache)) for f in frames]
+        out = []
+        for f in frames:
+            try:
+                out.append(self._probabilities(self._features(f, cache)))
+            except ValueError as e:
+                raise ValueError(_which(f, str(e))) from None
+        return out
 
     def _check_T(self, T: str) -> str:
         if T not in self.thresholds_:
@@ -780,10 +788,15 @@ class AffinityDetector(Detector):
         T = self._resolve_T(T)
         frames = as_frames(frames)
         if probabilities is None and self.split:
+            from ..features import _which
+
             out = []
             for f in frames:
-                xy, yaw = check_positions(f.xy, f.yaw)
-                (part,), _ = self._split_partition(xy, yaw, [self.thresholds_[T]])
+                try:
+                    xy, yaw = frame_positions(f)
+                    (part,), _ = self._split_partition(xy, yaw, [self.thresholds_[T]])
+                except ValueError as e:
+                    raise ValueError(_which(f, str(e))) from None
                 out.append(labels_to_groups(f.ids, part))
             return out
         if probabilities is None:

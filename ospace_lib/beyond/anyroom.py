@@ -72,14 +72,14 @@ class AnyRoomConfig:
 
 def _pack(frames, max_people, source=""):
     """Padded arrays of positions, yaw, mask and group index (-1: not in a group)."""
-    from ..features import SlotError
+    from ..features import SlotError, _which
 
     n = len(frames)
     p = max(1, max(f.n_people for f in frames))
     if p > max_people:
         k = next(i for i, f in enumerate(frames) if f.n_people > max_people)
-        raise SlotError(f"{source}: frame {k} (timestamp {frames[k].timestamp}) has {frames[k].n_people} people, "
-                        f"more than the {max_people} slots")
+        raise SlotError(f"{source}: " + _which(frames[k], f"{frames[k].n_people} people, "
+                                                          f"more than the {max_people} slots"))
     xy = np.zeros((n, p, 2), np.float32)
     yaw = np.zeros((n, p), np.float32)
     mask = np.zeros((n, p), bool)
