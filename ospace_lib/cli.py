@@ -273,12 +273,24 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _slices_joined(argv) -> list:
+    """``--frames -32:`` as ``--frames=-32:``: argparse takes a value that starts with a
+    dash for an option, so a slice from the end would need the ``=`` form otherwise."""
+    out = []
+    for a in argv:
+        if out and out[-1] in ("--frames", "--adapt-frames") and a.startswith("-") and ":" in a:
+            out[-1] = f"{out[-1]}={a}"
+        else:
+            out.append(a)
+    return out
+
+
 def main(argv=None) -> int:
     from .datasets import DatasetError
     from .fetch import FetchError
     from .predictions import PredictionError
 
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(_slices_joined(sys.argv[1:] if argv is None else argv))
     try:
         args.func(args)
     except (CliError, DatasetError, FetchError, PredictionError) as e:

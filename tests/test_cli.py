@@ -90,8 +90,9 @@ def test_frame_ranges_past_the_end_are_refused(tmp_path, cocktail):
     code, _, err = run("predict", "--method", "gcff", "--data", "CocktailParty", "--adapt-frames", "0:1000",
                        "--out", str(tmp_path / "o.jsonl"))
     assert code == 2 and "--adapt-frames 0:1000 reaches past the 320 annotated frames of CocktailParty" in err
-    code, out_, _ = run("score", "--data", "CocktailParty", "--pred", str(out), "--frames=-32:", "--compact")
-    assert code == 0 and json.loads(out_)["frames"] == [288, 320]
+    for form in (["--frames=-32:"], ["--frames", "-32:"]):   # a slice from the end, either way
+        code, out_, _ = run("score", "--data", "CocktailParty", "--pred", str(out), *form, "--compact")
+        assert code == 0 and json.loads(out_)["frames"] == [288, 320]
 
 
 def _recording(folder, people):
