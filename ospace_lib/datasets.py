@@ -20,6 +20,7 @@ import os
 import re
 import warnings
 from dataclasses import InitVar, dataclass, field
+from decimal import Decimal
 from typing import ClassVar
 from pathlib import Path
 from typing import Sequence
@@ -518,7 +519,8 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
                 continue
             where = f"line {n}"
             ts = toks[0]
-            key = _parse_timestamp(ts, gpath, where)
+            _parse_timestamp(ts, gpath, where)
+            key = Decimal(ts)
             groups, cur = [], None
             for t in toks[1:]:
                 if t == "<":
@@ -542,10 +544,11 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
                                    f"{groups_at[key][1]})")
             groups_at[key] = (tuple(groups), where, ts)
 
-    # timestamps are matched by their value, as prediction files match them: 1 and 1.0 are one time
+    # timestamps are matched by their exact value, as prediction files match them: 1 and 1.0
+    # are one time (decimals, not floats, so that long integer timestamps stay apart)
     feat_ts = {}
     for n, ts, *_ in rows:
-        key = float(ts)
+        key = Decimal(ts)
         if key in feat_ts:
             raise DatasetError(f"{fpath}: line {n}: timestamp {ts} appears twice (first on line {feat_ts[key]})")
         feat_ts[key] = n
@@ -556,8 +559,8 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
     frames, notes, units = [], [], _UnitsTally(fpath)
     for n, ts, ids, xy, yaw in rows:
         groups = None
-        if float(ts) in groups_at:
-            groups, gwhere, _ = groups_at[float(ts)]
+        if Decimal(ts) in groups_at:
+            groups, gwhere, _ = groups_at[Decimal(ts)]
             groups = _check_groups(gpath, gwhere, ids, groups, notes)
         elif annotated_only:
             continue

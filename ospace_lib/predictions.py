@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
+from decimal import Decimal
 from pathlib import Path
 from typing import Sequence
 
@@ -23,11 +25,12 @@ class PredictionError(ValueError):
 
 
 def _key(ts):
-    """Timestamps compare as numbers (1.0 == 1), anything else as text."""
+    """Timestamps compare as numbers (1.0 == 1), exactly (as decimals, so that long integer
+    timestamps stay apart), anything else as text."""
     if isinstance(ts, bool):
         return str(ts)
-    if isinstance(ts, (int, float)):
-        return float(ts)
+    if isinstance(ts, numbers.Real) and math.isfinite(ts):
+        return Decimal(str(ts))
     return str(ts)
 
 

@@ -277,6 +277,20 @@ def test_timestamps_match_by_value_as_prediction_files_do(tmp_path):
     assert [f.groups for f in ds] == [((1, 2),), ((1,),)]
 
 
+def test_long_integer_timestamps_stay_apart_and_score_back(tmp_path):
+    """Nanosecond timestamps one apart are two frames (a float would merge them), and a
+    prediction file written for them is matched back frame by frame."""
+    from ospace_lib.predictions import groups_for_frames, read_predictions, write_predictions
+
+    a, b = 1702900000123456789, 1702900000123456790
+    d = _ds(tmp_path, f"{a} ID_001 1 2 0.5 ID_002 2 2 3.5\n{b} ID_001 1 2 0.5\n",
+            f"{a} < ID_001 ID_002 >\n{b} < ID_001 >\n")
+    ds = load_dataset(d)
+    assert [f.timestamp for f in ds] == [a, b] and [f.groups for f in ds] == [((1, 2),), ((1,),)]
+    pred = write_predictions(tmp_path / "p.jsonl", ds.frames, [[(1, 2)], []])
+    assert groups_for_frames(read_predictions(pred), ds.frames) == [[(1, 2)], []]
+
+
 def test_an_unknown_angle_is_refused_for_either_format(tmp_path):
     d = _gcff(tmp_path, [GOOD], [[[1, 2]]])
     with pytest.raises(ValueError, match="angle must be 'head' or 'body', got 'x'"):
