@@ -298,8 +298,12 @@ class GroupTracker:
             return self.observe(where, ids, [g for g in groups if len(g) >= 2])
         try:
             det = self.detector.predict(xy, yaw, T=self.T)
-        except ValueError as e:
-            raise type(e)(f"frame {where!r}: {e}") from None
+        except ValueError as e:   # the same kind (a SlotError stays one), now naming the frame
+            try:
+                named = type(e)(f"frame {where!r}: {e}")
+            except TypeError:
+                named = ValueError(f"frame {where!r}: {e}")
+            raise named from None
         if self.margin:
             return self.observe_affinity(where, ids, det.extras["affinity"])
         return self.observe(where, ids, [tuple(ids[p] for p in g) for g in det.groups])
