@@ -257,6 +257,28 @@ class _UnitsTally:
                           f"{first})", UnitsWarning, stacklevel=_stacklevel_outside_library())
 
 
+#: In a GCFF ``.mat`` file read as centimetres, people a median less than this (metres)
+#: from their nearest neighbour in most frames were most likely written in metres.
+METRES_SUSPECT_M = 0.05
+
+
+def _warn_if_metres(src, frames) -> None:
+    """Warn (:class:`UnitsWarning`) when most frames of two people or more put them a
+    median under :data:`METRES_SUSPECT_M` from their nearest neighbour: the ``.mat`` file
+    holds metres, and read as centimetres everyone stands in one spot (one group). A
+    majority, because a tracker's glitch can put two tracks on one person in a few frames
+    (Cocktail Party's 25,052 tracked frames have some; none of its annotated ones)."""
+    from .validation import _median_nearest_neighbour
+
+    nn = [_median_nearest_neighbour(f.xy) for f in frames if f.n_people >= 2]
+    close = sum(v < METRES_SUSPECT_M for v in nn)
+    if nn and close > len(nn) / 2:
+        warnings.warn(f"{src}: positions look like metres: multiply by 100 (a GCFF .mat file is read as "
+                      f"centimetres; in {close} of {len(nn)} frames people stand a median under "
+                      f"{METRES_SUSPECT_M * CM_PER_M:g} cm from their nearest neighbour)", UnitsWarning,
+                      stacklevel=_stacklevel_outside_library())
+
+
 def _check_groups(src, where, ids, groups, notes):
     """Check one frame's groups and return them, with two published oddities handled.
 
@@ -422,6 +444,7 @@ def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
         frames.append(Frame(timestamp=t, ids=ids, xy=xy, yaw=yaw, groups=groups, check_units=False))
     _check_some_frames(frames, fpath, gpath, len(feats), annotated_only)
     units.warn()
+    _warn_if_metres(fpath, frames)
 
     stride = mdl = None
     spath = folder / "settings_gc.mat"

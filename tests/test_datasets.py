@@ -291,6 +291,23 @@ def test_long_integer_timestamps_stay_apart_and_score_back(tmp_path):
     assert groups_for_frames(read_predictions(pred), ds.frames) == [[(1, 2)], []]
 
 
+def test_a_mat_file_in_metres_is_flagged(tmp_path):
+    """GCFF .mat files hold centimetres; one written in metres puts everyone in one spot."""
+    import warnings
+
+    from ospace_lib.validation import UnitsWarning
+
+    metres = [[1, 1.0, 1.0, 0.0], [2, 2.0, 1.0, np.pi], [3, 1.5, 3.0, 1.0]]
+    d = _gcff(tmp_path, [metres, metres], [[[1, 2], [3]], [[1, 2, 3]]])
+    with pytest.warns(UnitsWarning, match=r"features.mat: positions look like metres: multiply by 100 .*2 of 2 frames"):
+        load_dataset(d)
+    (tmp_path / "cm").mkdir()
+    d = _gcff(tmp_path / "cm", [GOOD, GOOD], [[[1, 2], [3]], [[1, 2, 3]]])   # the same people in centimetres
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnitsWarning)
+        load_dataset(d)
+
+
 def test_an_unknown_angle_is_refused_for_either_format(tmp_path):
     d = _gcff(tmp_path, [GOOD], [[[1, 2]]])
     with pytest.raises(ValueError, match="angle must be 'head' or 'body', got 'x'"):
