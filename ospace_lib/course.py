@@ -161,18 +161,36 @@ def release_notebook(nb: dict, name: str = "notebook") -> dict:
     return nb
 
 
+#: The file that marks a folder as a student release (and so safe to replace by the next one).
+RELEASE_MARK = ".ospace-student-release"
+
+
 def release(source: Path | str, dest: Path | str) -> list[Path]:
-    """Write the student release of every ``*.ipynb`` in ``source`` into ``dest`` (made
-    anew); other files beside them are not copied. Returns the written notebooks."""
+    """Write the student release of every ``*.ipynb`` in ``source`` into ``dest``, with
+    the other files beside them that the lessons read (a saved network, say); returns the
+    written notebooks.
+
+    ``dest`` is made anew. It may be an earlier release (it holds :data:`RELEASE_MARK`),
+    which is replaced, or a new or empty folder; anything else, and any folder that holds
+    ``source``, is refused, so that a mistyped destination never deletes a checkout.
+    """
     source, dest = Path(source), Path(dest)
     notebooks = sorted(source.glob("*.ipynb"))
     if not notebooks:
         raise CourseError(f"{source}: no notebooks to release")
-    if dest.resolve() == source.resolve():
-        raise CourseError("the release must not overwrite the source notebooks")
+    if dest.resolve() == source.resolve() or dest.resolve() in source.resolve().parents:
+        raise CourseError(f"{dest}: the release must not overwrite the source notebooks or a folder that holds them")
     if dest.exists():
+        if not dest.is_dir() or (any(dest.iterdir()) and not (dest / RELEASE_MARK).is_file()):
+            raise CourseError(f"{dest}: exists and is not an earlier student release (it has no {RELEASE_MARK}); "
+                              "choose a new folder, or remove this one yourself")
         shutil.rmtree(dest)
     dest.mkdir(parents=True)
+    (dest / RELEASE_MARK).write_text("A student release of the ospace lessons (python -m ospace_lib.course); "
+                                     "the next release replaces this folder.\n")
+    for p in sorted(source.iterdir()):   # what the lessons read beside them (lesson 07: lesson 06's network)
+        if p.is_file() and p.suffix != ".ipynb" and not p.name.startswith("."):
+            shutil.copy2(p, dest / p.name)
     written = []
     for p in notebooks:
         nb = release_notebook(json.loads(p.read_text()), p.name)
@@ -316,7 +334,11 @@ def main(argv=None) -> int:
         print("usage: python -m ospace_lib.course SOURCE_DIR DEST_DIR | coalesce NOTEBOOK... | book OUT_DIR",
               file=sys.stderr)
         return 2
-    written = release(argv[0], argv[1])
+    try:
+        written = release(argv[0], argv[1])
+    except CourseError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     n = sum(len(exercises(json.loads(p.read_text()), p.name)) for p in sorted(Path(argv[0]).glob("*.ipynb")))
     print(f"student release: {len(written)} notebooks, {n} exercises -> {argv[1]}/")
     return 0

@@ -108,6 +108,31 @@ def test_check_passes_on_the_solution_and_fails_on_the_stub(lesson, grade_id):
         f"{lesson} {grade_id}: on the stub the check should fail on an assert or the stub's NotImplementedError, not {err!r}"
 
 
+def test_a_release_never_deletes_a_folder_it_did_not_write(tmp_path):
+    """Into a folder that holds the sources, or one that is not an earlier release: refused,
+    nothing touched. An earlier release is replaced, and the files beside the lessons that
+    they read (lesson 06's saved network, for lesson 07) come along."""
+    proj = tmp_path / "proj"
+    (proj / "notebooks").mkdir(parents=True)
+    lesson = proj / "notebooks" / "03_people_features.ipynb"
+    lesson.write_bytes((NOTEBOOKS / lesson.name).read_bytes())
+    (proj / "notebooks" / "lesson06_network.npz").write_bytes(b"weights")
+    (proj / "README.md").write_text("precious")
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    for dest in (proj, tmp_path, mine):
+        r = subprocess.run([sys.executable, "-m", "ospace_lib.course", str(proj / "notebooks"), str(dest)],
+                           capture_output=True, text=True)
+        assert r.returncode == 2 and r.stderr.startswith("error: ") and "Traceback" not in r.stderr, r.stderr
+    assert (proj / "README.md").read_text() == "precious" and lesson.is_file() and (mine / "notes.txt").is_file()
+    out = tmp_path / "student"
+    for _ in range(2):   # the second run replaces the first
+        written = release(proj / "notebooks", out)
+    assert [p.name for p in written] == [lesson.name]
+    assert (out / "lesson06_network.npz").read_bytes() == b"weights"
+
+
 def test_make_student_writes_a_release_without_solutions(tmp_path):
     out = tmp_path / "student"
     before = {p.name: p.read_bytes() for p in NOTEBOOKS.glob("*.ipynb")}
