@@ -18,6 +18,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, before numpy loads
 
 
 def main():
+    import argparse
+
+    argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     import ospace_lib
     from ospace_lib import GCFF, load_dataset
     from ospace_lib.reference import FIXED_GCFF

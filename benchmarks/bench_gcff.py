@@ -56,6 +56,9 @@ def time_frames(model, frames, repeats=3):
 
 
 def main() -> int:
+    import argparse
+
+    argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     try:
         cocktail = load_dataset("CocktailParty")
     except DatasetError as e:

@@ -53,9 +53,13 @@ def run_notebook(path: Path) -> tuple[float, float]:
 
 
 def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    with_nbval = "--nbval" in argv
-    names = [a for a in argv if not a.startswith("--")]
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("names", nargs="*", help="lessons to run (default: every one), e.g. 07_decoding_groups")
+    ap.add_argument("--nbval", action="store_true", help="then run pytest --nbval over the notebooks too")
+    args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    with_nbval, names = args.nbval, args.names
     paths = [NOTEBOOKS / (n if n.endswith(".ipynb") else n + ".ipynb") for n in names] if names \
         else sorted(NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
     print(f"| lesson | wall s | kernel CPU s |   (budget {LESSON_BUDGET_S:.0f} s of wall time a lesson)")

@@ -26,6 +26,9 @@ DATASETS = ["CocktailParty", "CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA"]
 
 
 def main():
+    import argparse
+
+    argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     det = ospace_lib.pretrained("affinity")
     ok = True
     for name in DATASETS:

@@ -71,6 +71,17 @@ def test_benchmark_names_exist(path):
     assert missing_names(path) == [], f"{path.name} uses names the library no longer has"
 
 
+@pytest.mark.parametrize("path", [p for p in SCRIPTS if p.stem not in HELPERS], ids=lambda p: p.name)
+def test_benchmark_help_prints_usage_without_running(path):
+    """``--help`` answers with the usage and runs nothing: each script parses its arguments
+    with argparse before any work (four once ran the whole benchmark on ``--help``)."""
+    import subprocess
+
+    r = subprocess.run([sys.executable, str(path), "--help"], capture_output=True, text=True, timeout=120,
+                       cwd=BENCHMARKS)
+    assert r.returncode == 0 and r.stdout.startswith("usage:"), (path.name, r.stdout[:200], r.stderr[-300:])
+
+
 def test_a_missing_name_is_found(tmp_path):
     script = tmp_path / "broken.py"
     script.write_text(
