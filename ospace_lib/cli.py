@@ -181,10 +181,19 @@ def cmd_train(args):
 
 
 def cmd_pretrain(args):
-    from .experiments.beyond import build_pretrained
+    import hashlib
 
-    path = build_pretrained(None if args.out is None else Path(args.out))
-    print(f"wrote {path}", file=sys.stderr)
+    from .experiments.beyond import build_pretrained
+    from .registry import WEIGHTS
+
+    # a new file unless told otherwise: a machine that rounds otherwise builds other bytes,
+    # and the committed file would then no longer pass its registered checksum
+    path = build_pretrained(Path(args.out))
+    digest, want = hashlib.sha256(path.read_bytes()).hexdigest(), WEIGHTS["affinity"].sha256
+    same = "the committed detector, byte for byte" if digest == want else (
+        f"not the committed file's {want[:12]}: this machine rounds floats otherwise (README, "
+        "`make reproduce` on other machines)")
+    print(f"wrote {path}: SHA-256 {digest[:12]}, {same}", file=sys.stderr)
 
 
 def cmd_reproduce(args):
@@ -258,7 +267,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.set_defaults(func=cmd_train)
 
     pt = sub.add_parser("pretrain", help="rebuild the committed pair-affinity detector (under a minute)")
-    pt.add_argument("--out", help="checkpoint to write (default: the committed ospace_lib/pretrained/affinity.npz)")
+    pt.add_argument("--out", default="affinity.npz",
+                    help="checkpoint to write (default: affinity.npz here; the committed file, "
+                         "ospace_lib/pretrained/affinity.npz, is replaced only when named)")
     pt.set_defaults(func=cmd_pretrain)
 
     r = sub.add_parser("reproduce", help="run every experiment and write reports/")

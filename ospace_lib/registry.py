@@ -3,8 +3,9 @@
 Each committed detector has a :class:`Weights` entry in :data:`WEIGHTS`, in the manner
 of torchvision's weights: its file, the file's SHA-256 (checked before loading), the
 data it was trained on and the F1 measured by ``make reproduce`` (``reports/results.json``;
-a test keeps the two in step). ``make reproduce`` or ``python -m ospace_lib pretrain``
-rebuild the files byte for byte.
+a test keeps the two in step). ``make reproduce`` rebuilds the files in place, and
+``python -m ospace_lib pretrain`` the pair detector into a new file; byte for byte on
+machines like the one that wrote ``reports/`` (another machine's floats can round otherwise).
 
 >>> import ospace_lib
 >>> det = ospace_lib.pretrained()                      # the detector put forward
@@ -66,12 +67,14 @@ class Weights:
         """The file's path, once its SHA-256 is the registered one."""
         if not self.path.is_file():
             raise FileNotFoundError(f"{self.path}: the pretrained detector {self.name!r} is missing from this "
-                                    "installation (rebuild it with `python -m ospace_lib pretrain` or `make reproduce`)")
+                                    "installation (reinstall, or rebuild it with `make reproduce` or `python -m ospace_lib "
+                                    f"pretrain --out {self.path}`)")
         digest = hashlib.sha256(self.path.read_bytes()).hexdigest()
         if digest != self.sha256:
             raise CheckpointError(f"{self.path}: SHA-256 {digest} is not the registered {self.sha256} of "
-                                  f"{self.name!r}; the file was changed (rebuild it, or update the registry "
-                                  "after `make reproduce`)")
+                                  f"{self.name!r}; the file was changed (restore it: git checkout or reinstall; "
+                                  "a rebuild gives the registered bytes only on machines like the one that wrote "
+                                  "reports/, else update the registry after `make reproduce`)")
         return self.path
 
 

@@ -165,3 +165,29 @@ def test_predict_every_frame_of_a_recording_without_annotations(synthetic, tmp_p
     capsys.readouterr()
     assert main(["score", "--data", str(synthetic.dsutils), "--pred", str(out), "--compact"]) == 0
     assert json.loads(capsys.readouterr().out)["frames"] == [0, len(synthetic.annotated)]
+
+
+def test_pretrain_writes_a_new_file_and_says_whether_it_is_the_committed_one(tmp_path, monkeypatch, capsys):
+    """By default ``pretrain`` writes affinity.npz in the current folder, never over the
+    committed checkpoint (a machine that rounds otherwise would leave it failing its
+    checksum), and says whether the bytes are the committed ones. The training itself is
+    stood in for by copies, so that the test checks the command, not a minute of boosting."""
+    import ospace_lib.experiments.beyond as B
+    from ospace_lib.registry import WEIGHTS
+
+    committed = WEIGHTS["affinity"].path
+    before = committed.read_bytes()
+    rebuilt = {"bytes": before}
+
+    def fake_build(path=None):
+        path.write_bytes(rebuilt["bytes"])
+        return path
+
+    monkeypatch.setattr(B, "build_pretrained", fake_build)
+    monkeypatch.chdir(tmp_path)
+    assert main(["pretrain"]) == 0
+    assert (tmp_path / "affinity.npz").read_bytes() == before and committed.read_bytes() == before
+    assert "the committed detector, byte for byte" in capsys.readouterr().err
+    rebuilt["bytes"] = before + b"other rounding"
+    assert main(["pretrain", "--out", str(tmp_path / "other.npz")]) == 0
+    assert "not the committed file's" in capsys.readouterr().err and committed.read_bytes() == before
