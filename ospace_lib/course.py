@@ -181,7 +181,10 @@ def release(source: Path | str, dest: Path | str) -> list[Path]:
     if dest.resolve() == source.resolve() or dest.resolve() in source.resolve().parents:
         raise CourseError(f"{dest}: the release must not overwrite the source notebooks or a folder that holds them")
     if dest.exists():
-        if not dest.is_dir() or (any(dest.iterdir()) and not (dest / RELEASE_MARK).is_file()):
+        # an earlier release: its mark, or (one written before the mark) every lesson and no repository
+        earlier = dest.is_dir() and ((dest / RELEASE_MARK).is_file() or (
+            all((dest / p.name).is_file() for p in notebooks) and not (dest / ".git").exists()))
+        if not dest.is_dir() or (any(dest.iterdir()) and not earlier):
             raise CourseError(f"{dest}: exists and is not an earlier student release (it has no {RELEASE_MARK}); "
                               "choose a new folder, or remove this one yourself")
         shutil.rmtree(dest)

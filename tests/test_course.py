@@ -131,6 +131,12 @@ def test_a_release_never_deletes_a_folder_it_did_not_write(tmp_path):
         written = release(proj / "notebooks", out)
     assert [p.name for p in written] == [lesson.name]
     assert (out / "lesson06_network.npz").read_bytes() == b"weights"
+    # a release written before the mark (the lessons alone, a student's run beside them) is replaced too
+    old = tmp_path / "old"
+    (old / "models").mkdir(parents=True)
+    (old / lesson.name).write_text("{}")
+    release(proj / "notebooks", old)
+    assert not (old / "models").exists() and (old / ".ospace-student-release").is_file()
 
 
 def test_make_student_writes_a_release_without_solutions(tmp_path):
