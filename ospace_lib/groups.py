@@ -6,7 +6,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["labels_to_groups"]
+__all__ = ["labels_to_groups", "repeated_members"]
 
 
 def labels_to_groups(ids, labels, min_size: int = 2) -> list[tuple[int, ...]]:
@@ -58,3 +58,13 @@ def labels_to_groups(ids, labels, min_size: int = 2) -> list[tuple[int, ...]]:
             out.append(tuple(int(m) for m in members))
     out.sort()
     return out
+
+
+def repeated_members(groups) -> list[int]:
+    """The people that ``groups`` list more than once, twice in one group or in two groups,
+    sorted (empty when each person is in one group at most)."""
+    seen, twice = set(), set()
+    for g in groups:
+        for m in g:
+            (twice if m in seen else seen).add(m)
+    return sorted(twice)

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Sequence
 
 from .datasets import Dataset
+from .groups import repeated_members
 from .metrics import score_both
 
 __all__ = ["PredictionError", "write_predictions", "read_predictions", "groups_for_frames",
@@ -84,19 +85,15 @@ def _check_groups(gs, where) -> list:
     person in one group at most (as the annotations are)."""
     if not isinstance(gs, list) or not all(isinstance(g, list) for g in gs):
         raise PredictionError(f"{where}: groups must be a list of lists of person ids, got {gs!r}")
-    groups, seen = [], set()
     for g in gs:
-        ids = []
         for m in g:
             if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m != int(m):
                 raise PredictionError(f"{where}: person id {m!r} is not a whole number (in group {g!r})")
-            ids.append(int(m))
-        twice = sorted({m for m in ids if ids.count(m) > 1} | (set(ids) & seen))
-        if twice:
-            raise PredictionError(f"{where}: person(s) {twice} in more than one place (group {g!r}); "
-                                  "each person belongs to one group at most")
-        seen.update(ids)
-        groups.append(tuple(ids))
+    groups = [tuple(int(m) for m in g) for g in gs]
+    twice = repeated_members(groups)
+    if twice:
+        raise PredictionError(f"{where}: person(s) {twice} in more than one place ({gs!r}); "
+                              "each person belongs to one group at most")
     return groups
 
 

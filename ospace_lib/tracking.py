@@ -73,6 +73,7 @@ import numpy as np
 
 from .detection import Detector, as_frames
 from .neighbourhoods import components, triu_pairs
+from .groups import repeated_members
 from .validation import check_ids, check_positions
 
 __all__ = ["GroupTracker", "InputAverage", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
@@ -295,7 +296,7 @@ class GroupTracker:
             # the units checked here (unless the average checked them), as predict checks them
             groups = self._online.update(Frame(timestamp=where, ids=ids, xy=xy, yaw=yaw,
                                                check_units=self._average is None))
-            return self.observe(where, ids, [g for g in groups if len(g) >= 2])
+            return self._observe(where, ids, [g for g in groups if len(g) >= 2])
         try:
             det = self.detector.predict(xy, yaw, T=self.T)
         except ValueError as e:   # the same kind (a SlotError stays one), now naming the frame
@@ -305,14 +306,17 @@ class GroupTracker:
                 named = ValueError(f"frame {where!r}: {e}")
             raise named from None
         if self.margin:
-            return self.observe_affinity(where, ids, det.extras["affinity"])
-        return self.observe(where, ids, [tuple(ids[p] for p in g) for g in det.groups])
+            return self._observe_affinity(where, ids, det.extras["affinity"])
+        return self._observe(where, ids, [tuple(ids[p] for p in g) for g in det.groups])
 
     def observe_affinity(self, timestamp, ids, affinity) -> TrackedFrame:
         """Track one frame from the wrapped detector's pair probabilities ``affinity``
         (P, P), rows in the order of ``ids``: the hysteresis (``margin``), the detector's
         clustering, then :meth:`observe`. With ``margin=0`` the groups are the detector's own."""
-        ids = self._admit(timestamp, ids)
+        return self._observe_affinity(timestamp, self._admit(timestamp, ids), affinity)
+
+    def _observe_affinity(self, timestamp, ids, affinity) -> TrackedFrame:
+        """:meth:`observe_affinity` of a frame whose ``ids`` :meth:`_admit` has passed."""
         A = np.array(affinity, dtype=float)
         if A.shape != (len(ids), len(ids)):
             raise ValueError(f"frame {timestamp!r}: affinity has shape {A.shape}, expected ({len(ids)}, {len(ids)})")
@@ -321,24 +325,26 @@ class GroupTracker:
         if self.margin:
             A = self._hysteresis(ids, A)
         groups = self.detector.groups_from_affinity(A, T=self.T)
-        return self.observe(timestamp, ids, [tuple(ids[p] for p in g) for g in groups])
+        return self._observe(timestamp, ids, [tuple(ids[p] for p in g) for g in groups])
 
     def observe(self, timestamp, ids, groups) -> TrackedFrame:
         """Track one frame whose groups are already known: ``ids``, everyone present
         (tracker ids), and ``groups``, sequences of those ids (say, another detector's
         output). :meth:`update` is ``observe`` on the wrapped detector's groups."""
-        ids = self._admit(timestamp, ids)
+        return self._observe(timestamp, self._admit(timestamp, ids), groups)
+
+    def _observe(self, timestamp, ids, groups) -> TrackedFrame:
+        """:meth:`observe` of a frame whose ``ids`` :meth:`_admit` has passed (each frame's
+        ids are checked once, however it came in)."""
         here = set(ids)
         groups = [tuple(sorted(int(p) for p in g)) for g in groups]
-        placed = set()
         for g in groups:
             if not set(g) <= here:
                 raise ValueError(f"frame {timestamp!r}: group {list(g)} has people not in the frame's ids")
-            twice = sorted((set(g) & placed) | {p for p in g if g.count(p) > 1})
-            if twice:
-                raise ValueError(f"frame {timestamp!r}: person(s) {twice} in more than one group; "
-                                 "each person belongs to one group at most")
-            placed.update(g)
+        twice = repeated_members(groups)
+        if twice:
+            raise ValueError(f"frame {timestamp!r}: person(s) {twice} in more than one group; "
+                             "each person belongs to one group at most")
         if self.smooth > 1:
             groups = self._smoothed(ids, groups)
         return self._assign(timestamp, groups)
