@@ -581,9 +581,9 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
 
     frames, notes, units = [], [], _UnitsTally(fpath)
     for n, ts, ids, xy, yaw in rows:
-        groups = None
-        if Decimal(ts) in groups_at:
-            groups, gwhere, _ = groups_at[Decimal(ts)]
+        groups, key = None, Decimal(ts)
+        if key in groups_at:
+            groups, gwhere, _ = groups_at[key]
             groups = _check_groups(gpath, gwhere, ids, groups, notes)
         elif annotated_only:
             continue

@@ -94,7 +94,7 @@ class GroupDetector(Detector):
         return bool(self.config.get("scene_centred"))
 
     def _offsets(self, frames) -> list:
-        from .features import _which
+        from .validation import _which
 
         out = []
         for f in frames:

@@ -14,6 +14,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .validation import _which
+
 __all__ = ["N_BUCKETS", "MAX_PEOPLE", "SlotError", "yaw_bucket", "yaw_one_hot", "Normalizer", "encode_scenes"]
 
 N_BUCKETS = 16
@@ -67,13 +69,6 @@ class Normalizer:
     @classmethod
     def from_state(cls, s: dict) -> "Normalizer":
         return cls(mean=np.asarray(s["mean"], float), std=np.asarray(s["std"], float))
-
-
-def _which(frame, what: str) -> str:
-    """``what`` (a message about one frame) led by the frame's timestamp; a frame of a bare
-    ``predict(xy, yaw)`` has none, and its caller names it (a tracker, by its timestamp)."""
-    ts = getattr(frame, "timestamp", None)
-    return what if ts is None else f"the frame at timestamp {ts!r}: {what}"
 
 
 def encode_scenes(frames: Sequence, normalizer: Normalizer, max_people: int = MAX_PEOPLE,

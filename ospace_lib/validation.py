@@ -21,7 +21,7 @@ import warnings
 import numpy as np
 
 __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
-           "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "check_extent", "check_points", "check_positive",
+           "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "DEG_FRACTIONAL_SHARE", "DEG_FRACTIONAL_SUSPECT", "check_extent", "check_points", "check_positive",
            "check_image_size"]
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
@@ -30,8 +30,18 @@ __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "Unit
 CM_SUSPECT_M = 10.0
 
 #: Orientations look like degrees when one is larger in magnitude than this (radians)
-#: and all of them are whole numbers.
+#: and all of them are whole numbers, or, for fractional ones, when nearly all of them
+#: are (:data:`DEG_FRACTIONAL_SHARE`) and one is over :data:`DEG_FRACTIONAL_SUSPECT`.
 DEG_SUSPECT_RAD = 2 * np.pi + 0.01
+
+#: Fractional orientations look like degrees when at least this share of a frame's are
+#: over 2 pi in magnitude: about 96 % of orientations drawn evenly over a turn of 360
+#: degrees are. Unwrapped radians a few turns off, as SALSA's raw file holds (up to 65),
+#: leave more people within a turn: at most 78 % of a SALSA frame's are over 2 pi.
+DEG_FRACTIONAL_SHARE = 0.9
+
+#: ... and one of them is over this: an eighth of a turn in degrees, seven turns in radians.
+DEG_FRACTIONAL_SUSPECT = 45.0
 
 #: The problem and its fix, by the key :func:`units_problems` reports it under.
 UNIT_FIXES = {
@@ -139,6 +149,13 @@ def _stacklevel_outside_library() -> int:
     return max(level - 1, 1)
 
 
+def _which(frame, what: str) -> str:
+    """``what`` (a message about one frame) led by the frame's timestamp; a frame of a bare
+    ``predict(xy, yaw)`` has none, and its caller names it (a tracker, by its timestamp)."""
+    ts = getattr(frame, "timestamp", None)
+    return what if ts is None else f"the frame at timestamp {ts!r}: {what}"
+
+
 def _median_nearest_neighbour(xy: np.ndarray) -> float:
     """The median over people of the distance to their nearest neighbour (NaN below 2 people)."""
     P = len(xy)
@@ -163,7 +180,9 @@ def units_problems(xy, yaw) -> dict[str, str]:
     * centimetres: the median over people of the distance to their nearest neighbour is
       over :data:`CM_SUSPECT_M` (10 m). Needs two people or more.
     * degrees: some ``|yaw|`` is over :data:`DEG_SUSPECT_RAD` (2 pi + 0.01) and every
-      orientation is a whole number.
+      orientation is a whole number, or 90 % of them are over it and one is over
+      :data:`DEG_FRACTIONAL_SUSPECT` (45): fractional degrees. Unwrapped radians a few
+      turns off leave more people within a turn.
 
     Parameters
     ----------
@@ -183,9 +202,14 @@ def units_problems(xy, yaw) -> dict[str, str]:
     if nn > CM_SUSPECT_M:
         out["centimetres"] = (f"{UNIT_FIXES['centimetres']} (expected metres; the median distance from a "
                               f"person to their nearest neighbour is {nn:.4g}, over {CM_SUSPECT_M:g} m)")
-    if yaw.size and np.max(np.abs(yaw)) > DEG_SUSPECT_RAD and np.all(yaw == np.round(yaw)):
-        out["degrees"] = (f"{UNIT_FIXES['degrees']} (expected radians; every orientation is a whole number "
-                          f"and the largest |yaw| is {np.max(np.abs(yaw)):g}, over 2 pi)")
+    over = np.abs(yaw) > DEG_SUSPECT_RAD
+    if yaw.size and over.any():
+        if np.all(yaw == np.round(yaw)):
+            out["degrees"] = (f"{UNIT_FIXES['degrees']} (expected radians; every orientation is a whole "
+                              f"number and the largest |yaw| is {np.max(np.abs(yaw)):g}, over 2 pi)")
+        elif over.mean() >= DEG_FRACTIONAL_SHARE and np.max(np.abs(yaw)) > DEG_FRACTIONAL_SUSPECT:
+            out["degrees"] = (f"{UNIT_FIXES['degrees']} (expected radians; {int(over.sum())} of {yaw.size} "
+                              f"orientations are over 2 pi in magnitude, the largest {np.max(np.abs(yaw)):g})")
     return out
 
 

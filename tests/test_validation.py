@@ -119,7 +119,15 @@ def test_the_heuristics_thresholds():
     assert units_problems(XY, [0, 90, 180]).keys() == {"degrees"}
     assert units_problems(XY, [0, 0, 7]).keys() == {"degrees"}
     assert not units_problems(XY, [0, 0, 6])            # 6 < 2 pi
-    assert not units_problems(XY, [0.5, 90, 180])       # one is not whole: radians a few turns off
+    # fractional degrees, as trackers write them: 90 % of the values over 2 pi and one over 45
+    assert units_problems(XY, [10.5, 90.25, 180.7]).keys() == {"degrees"}
+    assert "3 of 3 orientations" in units_problems(XY, [10.5, 90.25, 180.7])["degrees"]
+    assert units_problems(np.zeros((1, 2)), [123.4]).keys() == {"degrees"}   # one person too
+    assert not units_problems(XY, [0.5, 90.25, 180.7])  # one of three within a turn: unwrapped radians?
+    assert not units_problems(XY, [7.5, 20.5, 44.5])    # fractional, all under 45
+    ten = np.arange(10.0)[:, None] * [1.0, 0.0]
+    assert units_problems(ten, [2.5] + [100.5] * 9)     # 9 of 10 over 2 pi is enough
+    assert not units_problems(ten, [2.5, 3.5] + [100.5] * 8)
     # a crowd large enough for the k-d tree path gives the same answer as the dense one
     grid = np.stack(np.meshgrid(np.arange(30.0), np.arange(20.0)), -1).reshape(-1, 2)   # 600 people 1 m apart
     assert not units_problems(grid, np.zeros(600)) and units_problems(grid * 100, np.zeros(600))

@@ -622,7 +622,7 @@ class AffinityDetector(Detector):
 
     def frame_probabilities(self, frames: Sequence, cache: FeatureCache | None = None) -> list:
         """:meth:`pair_probabilities` of each frame (a ValueError names the frame's timestamp)."""
-        from ..features import _which
+        from ..validation import _which
 
         self._fitted()
         out = []
@@ -788,7 +788,7 @@ class AffinityDetector(Detector):
         T = self._resolve_T(T)
         frames = as_frames(frames)
         if probabilities is None and self.split:
-            from ..features import _which
+            from ..validation import _which
 
             out = []
             for f in frames:

@@ -72,7 +72,8 @@ class AnyRoomConfig:
 
 def _pack(frames, max_people, source=""):
     """Padded arrays of positions, yaw, mask and group index (-1: not in a group)."""
-    from ..features import SlotError, _which
+    from ..features import SlotError
+    from ..validation import _which
 
     n = len(frames)
     p = max(1, max(f.n_people for f in frames))
