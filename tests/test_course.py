@@ -194,3 +194,96 @@ def test_malformed_exercises_are_refused():
     assert "raise NotImplementedError()" in "".join(rel["cells"][0]["source"])
     with pytest.raises(CourseError, match="overwrite"):
         release(NOTEBOOKS, NOTEBOOKS)
+
+
+def _run_with(lesson, grade_id, source):
+    """Like :func:`_run`, with ``source`` in place of exercise ``grade_id``'s solution cell."""
+    ns = _setup(lesson)
+    with _in_notebooks(), contextlib.redirect_stdout(open(os.devnull, "w")):
+        for ex in exercises(NOTEBOOKS / f"{lesson}.ipynb"):
+            mine = ex.grade_id == grade_id
+            exec(compile(source if mine else ex.solution, f"{lesson} {ex.grade_id}", "exec"), ns)
+            if mine:
+                try:
+                    exec(compile(ex.check, f"{lesson} {ex.grade_id}-check", "exec"), ns)
+                except Exception as e:           # noqa: BLE001 - the check's verdict
+                    return e
+                return None
+    raise AssertionError(f"{lesson} has no exercise {grade_id}")
+
+
+def _solution(lesson, grade_id):
+    return next(ex.solution for ex in exercises(NOTEBOOKS / f"{lesson}.ipynb") if ex.grade_id == grade_id)
+
+
+#: Answers students really write, each made from the teacher's solution by one edit
+#: (old -> new), and what the check must say: a substring of its AssertionError's message,
+#: or None where the answer is right and must pass. A wrong type returned, an argument
+#: ignored, an edge forgotten: each gets a message, never a crash inside the check.
+WRONG = [
+    ("02_room_mapping", "ex02-homography", "normalised by H[2, 2]",
+     [("return np.asarray(K, dtype=float) @", "H = np.asarray(K, dtype=float) @"),
+      (".reshape(3)])\n", ".reshape(3)])\n    return H / H[2, 2]\n")], "up to scale"),
+    ("02_room_mapping", "ex02-homography", "K forgotten",
+     [("return np.asarray(K, dtype=float) @ ", "return ")], "without K"),
+    ("02_room_mapping", "ex02-occupancy", "float counts", [("dtype=np.int64", "dtype=float")], "integers"),
+    ("03_people_features", "ex03-yaw-bucket", "a loop that needs an array",
+     [("return np.floor(np.asarray(yaw, dtype=float) / width + 0.5).astype(np.int64) % N_BUCKETS",
+       "return np.array([int(np.floor(y / width + 0.5)) % N_BUCKETS for y in yaw], dtype=np.int64)")],
+     "a single number"),
+    ("03_people_features", "ex03-encode", "25 slots hard-coded",
+     [("if p > slots", "if p > 25"), ("np.zeros((slots,", "np.zeros((25,"), ("np.zeros(slots,", "np.zeros(25,")],
+     "use the slots argument"),
+    ("04_ospace_heatmaps", "ex04-heatmap", "only sigma = 0 refused", [("if sigma <= 0:", "if sigma == 0:")],
+     "sigma = -0.5"),
+    ("05_augmentation", "ex05-flip-frame", "positions and orientations returned",
+     [("return frame.replace(xy=xy, yaw=yaw)", "return xy, yaw")], "return a Frame"),
+    ("05_augmentation", "ex05-flip-frame", "the given frame flipped in place",
+     [("xy, yaw = frame.xy.copy(), frame.yaw.copy()", "xy, yaw = frame.xy, frame.yaw")], "changed"),
+    ("05_augmentation", "ex05-flip-heatmap", "nothing returned for the identity",
+     [("fx, fy = flip\n", "fx, fy = flip\n    if not (fx or fy):\n        return None\n")], "return the array"),
+    ("06_model_and_training", "ex06-params", "printed, not returned",
+     [("return people + head", "print(people + head)")], "whole number"),
+    ("07_decoding_groups", "ex07-nms", "Cocktail Party's grid, not the argument",
+     [("def my_candidates", "ROOM = Grid(load_dataset('CocktailParty').extent)\n\n\ndef my_candidates"),
+      ("centres = grid.centres()[", "centres = ROOM.centres()[")],
+     "another grid"),
+    ("07_decoding_groups", "ex07-assign", "stride ignored",
+     [("proposals = xy + stride *", "proposals = xy + 0.7 *")], "stride"),
+    ("07_decoding_groups", "ex07-assign", "a list returned (right answer)",
+     [("    return labels\n    ### END", "    return labels.tolist()\n    ### END")], None),
+    ("08_data_imbalance", "ex08-weights", "people alone counted as groups",
+     [("len(f.conversational_groups) > 1", "len(f.groups) > 1")], "alone"),
+    ("08_data_imbalance", "ex08-weights", "the two weights swapped",
+     [("np.where(multi, n / (2 * n_multi), n / (2 * (n - n_multi)))",
+       "np.where(multi, n / (2 * (n - n_multi)), n / (2 * n_multi))")], "multi-group frames weigh"),
+    ("08_data_imbalance", "ex08-loss", "printed, not returned",
+     [("return float((per_example * w).sum() / w.sum())", "print((per_example * w).sum() / w.sum())")],
+     "one number"),
+    ("08_data_imbalance", "ex08-loss", "float32, as fit computes (right answer)",
+     [("np.asarray(pred, float)", "np.asarray(pred, np.float32)"),
+      ("np.asarray(target, float)", "np.asarray(target, np.float32)"),
+      ("w = np.asarray(w, dtype=float)", "w = np.asarray(w, dtype=np.float32)")], None),
+    ("11_a_new_room", "ex11-best-cut", "the cut and its F1 returned",
+     [("return max(score, key=lambda c: (round(score[c], 9), -abs(c - 0.5)))",
+       "best = max(score, key=lambda c: (round(score[c], 9), -abs(c - 0.5)))\n    return best, score[best]")],
+     "return one cut"),
+    ("11_a_new_room", "ex11-adapt", "the cuts returned, not a detector",
+     [("    return new\n", "    return new.thresholds_\n")], "return the new detector"),
+]
+
+
+@pytest.mark.parametrize("lesson, grade_id, what, edits, says", WRONG, ids=[f"{g}: {w}" for _, g, w, _, _ in WRONG])
+def test_a_common_wrong_answer_gets_a_message_not_a_crash(lesson, grade_id, what, edits, says):
+    for name in ("CocktailParty", "CoffeeBreak/Seq1", "SALSA"):
+        require_dataset(name)
+    source = _solution(lesson, grade_id)
+    for old, new in edits:
+        assert source.count(old) == 1, f"{grade_id}: the edit {old!r} no longer matches the solution"
+        source = source.replace(old, new)
+    err = _run_with(lesson, grade_id, source)
+    if says is None:
+        assert err is None, f"{grade_id} ({what}): a right answer fails the check: {type(err).__name__}: {err}"
+    else:
+        assert isinstance(err, AssertionError), f"{grade_id} ({what}): the check crashed instead of saying why: {err!r}"
+        assert says in str(err), f"{grade_id} ({what}): the message {str(err)!r} does not say {says!r}"
