@@ -171,6 +171,9 @@ class Dataset:
         them (``settings_gc.mat``).
     path : Path
         The folder the dataset was read from.
+    units : str
+        The unit of the source files' positions: ``"cm"`` for GCFF's ``.mat`` files,
+        ``"m"`` for DS_utils' text files. The frames and the extent are in metres either way.
     notes : list of str
         Oddities of the files that were kept as published (for example annotated group
         members with no features in that frame).
@@ -524,7 +527,10 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
             n_angles = w - 3
         elif w - 3 != n_angles:
             raise DatasetError(f"{fpath}: {where}: {w - 3} angles per person, earlier lines have {n_angles}")
-        col = 3 if (angle == "head" or n_angles == 1) else 4
+        if angle == "body" and n_angles == 1:
+            raise ValueError(f"{fpath}: angle='body' asks for body orientations, but this file has one "
+                             "orientation per person ('ID x y theta'); leave angle='head'")
+        col = 3 if angle == "head" else 4
         ids, xy, yaw = [], [], []
         for s in starts:
             ids.append(_parse_id(body[s], fpath, where))
@@ -672,13 +678,17 @@ def load_dataset(name_or_path, *, annotated_only: bool = True, angle: str = "hea
         ``False``: every frame; the ground-truth file (``groundtruth.mat``,
         ``group_names.txt``) may then be absent, for a recording without annotations.
     angle : {"head", "body"}
-        Which orientation to use where a file has two (SALSA).
+        Which orientation to use where a file has two (SALSA); ``"body"`` for a file with
+        one orientation per person is a ValueError.
     """
     if angle not in ("head", "body"):
         raise ValueError(f"angle must be 'head' or 'body', got {angle!r}")
     folder = find_dataset(name_or_path)
     name = str(name_or_path) if str(name_or_path) in KNOWN_DATASETS else _name_for(folder)
     if (folder / "features.mat").is_file() or (folder / "groundtruth.mat").is_file():
+        if angle == "body":
+            raise ValueError(f"{folder}: angle='body' asks for body orientations, but GCFF's features.mat has "
+                             "one orientation per person; leave angle='head'")
         return _load_gcff(folder, name, annotated_only)
     if (folder / "features.txt").is_file() or (folder / "group_names.txt").is_file():
         return _load_dsutils(folder, name, annotated_only, angle)

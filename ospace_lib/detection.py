@@ -219,6 +219,13 @@ class Detector:
         xy, yaw = check_positions(xy, yaw)
         return self._detect(xy, yaw, self._resolve_T(T), room)
 
+    def _predict_frame(self, frame, *, T=None, room=None) -> Detection:
+        """:meth:`predict` of one frame (a :class:`~ospace_lib.Frame`, or anything with
+        ``xy`` and ``yaw``), for the tracker: a Frame's units are not checked again (they
+        were when it was built, and a file's frames once for the whole file)."""
+        xy, yaw = frame_positions(frame)
+        return self._detect(xy, yaw, self._resolve_T(T), room)
+
     def predict_frames(self, frames, *, T=None) -> list[list[tuple[int, ...]]]:
         """Each frame's groups as tuples of ids (two or more people).
 
@@ -234,12 +241,24 @@ class Detector:
 
 
 def as_frames(frames) -> list:
-    """The frames of a Dataset, or the sequence itself, each checked to be a frame."""
+    """The frames of a Dataset, or of a sequence, as :class:`~ospace_lib.Frame` objects.
+
+    Anything else with ``ids``, ``xy`` and ``yaw`` (``timestamp`` and ``groups`` if it has
+    them), a robot's own record of a frame say, becomes a Frame, and so is checked as a
+    Frame is: a ValueError names its timestamp when the positions are not finite or the
+    ids do not match them.
+    """
+    from .datasets import Frame
+
     if hasattr(frames, "frames"):
         frames = frames.frames
-    frames = list(frames)
+    out = []
     for k, f in enumerate(frames):
-        for attr in ("ids", "xy", "yaw"):
-            if not hasattr(f, attr):
-                raise ValueError(f"frames[{k}] must have ids, xy and yaw; got {type(f).__name__} without {attr!r}")
-    return frames
+        if not isinstance(f, Frame):
+            for attr in ("ids", "xy", "yaw"):
+                if not hasattr(f, attr):
+                    raise ValueError(f"frames[{k}] must have ids, xy and yaw; got {type(f).__name__} without {attr!r}")
+            f = Frame(timestamp=getattr(f, "timestamp", None), ids=f.ids, xy=f.xy, yaw=f.yaw,
+                      groups=getattr(f, "groups", None))
+        out.append(f)
+    return out

@@ -155,11 +155,18 @@ class GroupDetector(Detector):
         if room_extent is None:
             room_extent = getattr(frames, "extent", None)
         frames = as_frames(frames)
-        if (room_extent is not None and not self.scene_centred
-                and tuple(map(float, room_extent)) != self.grid.extent):
-            raise ValueError(f"this detector was trained for the room {self.grid.extent}, not {tuple(room_extent)}")
+        if room_extent is not None:
+            self.check_room(room_extent)
         hms, props = self.predict_outputs(frames, room, source=source)
         return self.decode_frames(frames, hms, props, T)
+
+    def check_room(self, extent) -> None:
+        """Refuse (a ValueError) frames of a room other than the training room, whose
+        floor rectangle ``extent`` differs from the grid's: a detector that is not
+        scene-centred reads positions in its training room's coordinates. A scene-centred
+        detector takes any room."""
+        if not self.scene_centred and tuple(map(float, extent)) != self.grid.extent:
+            raise ValueError(f"this detector was trained for the room {self.grid.extent}, not {tuple(extent)}")
 
     def _detect(self, xy, yaw, T, room=None) -> Detection:
         """One frame's groups; ``extras["heatmap"]`` is the (ny, nx) heatmap on the
@@ -270,9 +277,11 @@ class GroupDetector(Detector):
 
     @classmethod
     def pretrained(cls, kind: str = "affinity"):
-        """Deprecated: ``ospace_lib.pretrained("affinity")`` or ``ospace_lib.pretrained("anyroom")``."""
-        if kind not in ("affinity", "heatmap"):
-            raise ValueError(f"kind must be one of ['affinity', 'heatmap'], got {kind!r}")
+        """Deprecated: ``ospace_lib.pretrained("affinity")`` or ``ospace_lib.pretrained("anyroom")``,
+        which this returns (an :class:`~ospace_lib.AffinityDetector` or a heatmap detector);
+        ``"heatmap"`` is the old name of ``"anyroom"``."""
+        if kind not in ("affinity", "anyroom", "heatmap"):
+            raise ValueError(f"kind must be one of ['affinity', 'anyroom'], got {kind!r}")
         name = "affinity" if kind == "affinity" else "anyroom"
         warnings.warn(f"GroupDetector.pretrained() is deprecated: use ospace_lib.pretrained({name!r})",
                       DeprecationWarning, stacklevel=2)

@@ -50,8 +50,8 @@ under DANTE's folds worse (``benchmarks/fold_bounds.py``, its fifth rule).
 **Memory** (``memory=m``, causal): a group that goes missing keeps its id for ``m``
 frames. If a group with the same members (Jaccard overlap at least ``min_overlap``)
 comes back within them, it takes the old id back (with ``joined``/``left`` for the
-members that changed) instead of being ``formed`` anew; ``dissolved`` is announced once
-the group has been missing ``m`` frames. The groups of each frame stay the detector's
+members that changed) instead of being ``formed`` anew; ``dissolved`` is announced when
+it has been missing for more than ``m`` frames (on the ``m + 1``-th frame without it). The groups of each frame stay the detector's
 (memory changes ids and events, never who is in which group), so F1 on any frame is the
 per-frame detector's.
 
@@ -63,10 +63,13 @@ The command line: ``python -m ospace_lib track --data CocktailParty --out track.
 from __future__ import annotations
 
 import json
+import math
 import numbers
 import sys
+import warnings
 from collections import deque
 from dataclasses import dataclass, field
+from decimal import Decimal, InvalidOperation
 from pathlib import Path
 
 import numpy as np
@@ -74,7 +77,7 @@ import numpy as np
 from .detection import Detector, as_frames
 from .neighbourhoods import components, triu_pairs
 from .groups import repeated_members
-from .validation import check_ids, check_positions
+from .validation import UnitsWarning, _stacklevel_outside_library, check_ids, check_positions, units_problems
 
 __all__ = ["GroupTracker", "InputAverage", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
 
@@ -142,8 +145,10 @@ class InputAverage:
         self._t = 0
         self._seen = {}   # id -> deque of (frame number, x, y, cos yaw, sin yaw)
 
-    def update(self, ids, xy, yaw, where: str | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """The averaged ``(xy, yaw)`` of this frame's people, rows in the order of ``ids``.
+    def update(self, ids, xy, yaw, where: str | None = None, check_units: bool = True
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """The averaged ``(xy, yaw)`` of this frame's people, rows in the order of ``ids``
+        (``check_units=False``: the caller has checked the raw input's units).
 
         Raises
         ------
@@ -153,7 +158,7 @@ class InputAverage:
         """
         try:
             # the raw input's units: the mean of orientations in degrees is in radians
-            xy, yaw = check_positions(xy, yaw, where=where)
+            xy, yaw = check_positions(xy, yaw, where=where, check_units=check_units)
             ids = check_ids(ids, len(xy))
         except ValueError as e:
             raise ValueError(f"{where or 'frame'}: {e}") from None
@@ -173,6 +178,23 @@ class InputAverage:
         for pid in [p for p, hist in self._seen.items() if hist[-1][0] < oldest]:
             del self._seen[pid]
         return out_xy, out_yaw
+
+
+def _time_of(timestamp):
+    """A timestamp as a number to order frames by: a real number, or a string that spells
+    one ("12.5", as data files write them); None for anything else (None, "empty", ...)."""
+    if isinstance(timestamp, bool):
+        return None
+    if isinstance(timestamp, numbers.Integral):
+        return int(timestamp)            # numpy's integers do not compare with a Decimal
+    if isinstance(timestamp, numbers.Real):
+        return float(timestamp)
+    if isinstance(timestamp, str):
+        try:
+            return Decimal(timestamp.strip())
+        except InvalidOperation:
+            return None
+    return None
 
 
 class GroupTracker:
@@ -256,7 +278,8 @@ class GroupTracker:
         self._linked = np.zeros(0, dtype=np.int64)  # margin: pair keys linked on the frame before
         self._seen = np.zeros(0, dtype=np.int64)    # margin: pair keys present on the frame before
         self._code = {}          # margin: tracker id -> a small number of its own, for the pair keys
-        self._last = None        # the timestamp of the last frame tracked
+        self._last = None        # the last numeric timestamp tracked (frames are ordered by it)
+        self._units_warned = False
         self._average = InputAverage(self.average) if self.average > 1 else None
         if self.calibrate:
             from .beyond.adapt import OnlineCalibration
@@ -266,18 +289,22 @@ class GroupTracker:
             self._online = None
 
     # ------------------------------------------------------------------ one frame
-    def _admit(self, timestamp, ids) -> list:
+    def _admit(self, timestamp, ids, n: int | None = None) -> list:
         """A frame's ids as ints, refused (a ValueError naming the frame) unless they are
-        distinct whole numbers and a numeric timestamp is finite and later than the last
-        frame's: a tracker takes each moment once, in time order (:meth:`reset` to start again)."""
-        if isinstance(timestamp, numbers.Real) and not isinstance(timestamp, bool):
-            if not np.isfinite(timestamp):
+        distinct whole numbers (``n`` of them, one a person, when ``n`` is given) and a
+        numeric timestamp (a number, or a string that spells one, as files do) is finite
+        and later than the last numeric one tracked: a tracker takes each moment once, in time
+        order (:meth:`reset` to start again). Frames without a numeric timestamp cannot be
+        ordered and are taken in the order given."""
+        t = _time_of(timestamp)
+        if t is not None:
+            if not (t.is_finite() if isinstance(t, Decimal) else math.isfinite(t)):
                 raise ValueError(f"frame {timestamp!r}: the timestamp is not a finite number")
-            if isinstance(self._last, numbers.Real) and not isinstance(self._last, bool) and timestamp <= self._last:
+            if self._last is not None and t <= _time_of(self._last):
                 raise ValueError(f"frame {timestamp!r}: not after the last frame tracked ({self._last!r}); "
                                  "frames come in time order, each once (reset() to start again)")
         try:
-            return [int(i) for i in check_ids(ids)]
+            return [int(i) for i in check_ids(ids, n)]
         except ValueError as e:
             raise ValueError(f"frame {timestamp!r}: {e}") from None
 
@@ -286,19 +313,25 @@ class GroupTracker:
         if not all(hasattr(frame, a) for a in ("ids", "xy", "yaw")):
             raise ValueError(f"update takes a frame with ids, xy and yaw (a Frame); got {type(frame).__name__}")
         where = getattr(frame, "timestamp", None)
-        ids = self._admit(where, np.asarray(frame.ids).reshape(-1))
-        xy, yaw = frame.xy, frame.yaw
+        ids = self._admit(where, np.asarray(frame.ids).reshape(-1), n=np.shape(frame.xy)[0] if np.ndim(frame.xy) else None)
+        try:
+            xy, yaw = check_positions(frame.xy, frame.yaw, check_units=False)
+        except ValueError as e:
+            raise ValueError(f"frame {where!r}: {e}") from None
+        self._check_units(where, frame, xy, yaw)
         if self._average is not None:
-            xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {where!r}")
-        if self._online is not None:
-            from .datasets import Frame
+            xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {where!r}", check_units=False)
+        from .datasets import Frame
 
-            # the units checked here (unless the average checked them), as predict checks them
-            groups = self._online.update(Frame(timestamp=where, ids=ids, xy=xy, yaw=yaw,
-                                               check_units=self._average is None))
+        now = Frame(timestamp=where, ids=ids, xy=xy, yaw=yaw, check_units=False)
+        if self._online is not None:
+            groups = self._online.update(now)
             return self._observe(where, ids, [g for g in groups if len(g) >= 2])
         try:
-            det = self.detector.predict(xy, yaw, T=self.T)
+            if isinstance(self.detector, Detector):      # the frame's units were checked above
+                det = self.detector._predict_frame(now, T=self.T)
+            else:                                        # any object with predict(xy, yaw, T=...)
+                det = self.detector.predict(now.xy, now.yaw, T=self.T)
         except ValueError as e:   # the same kind (a SlotError stays one), now naming the frame
             try:
                 named = type(e)(f"frame {where!r}: {e}")
@@ -308,6 +341,19 @@ class GroupTracker:
         if self.margin:
             return self._observe_affinity(where, ids, det.extras["affinity"])
         return self._observe(where, ids, [tuple(ids[p] for p in g) for g in det.groups])
+
+    def _check_units(self, where, frame, xy, yaw) -> None:
+        """Warn (a UnitsWarning naming the frame) the first time a frame's raw positions or
+        orientations look like the wrong unit, and not again: a tracker's input keeps its
+        units from frame to frame. A :class:`~ospace_lib.Frame` was checked when it was
+        built (and a file's frames once for the whole file)."""
+        if self._units_warned or getattr(frame, "units_checked", False):
+            return
+        problems = units_problems(xy, yaw)
+        if problems:
+            self._units_warned = True
+            warnings.warn(f"frame {where!r}: " + "; ".join(problems.values()) + " (said once a tracker)",
+                          UnitsWarning, stacklevel=_stacklevel_outside_library())
 
     def observe_affinity(self, timestamp, ids, affinity) -> TrackedFrame:
         """Track one frame from the wrapped detector's pair probabilities ``affinity``
@@ -411,7 +457,8 @@ class GroupTracker:
 
     # ------------------------------------------------------------------ ids and events
     def _assign(self, timestamp, groups) -> TrackedFrame:
-        self._last = timestamp
+        if _time_of(timestamp) is not None:
+            self._last = timestamp
         cur = [frozenset(g) for g in groups]
         pairs = []
         for pi, (gid, pm) in enumerate(self._prev):
@@ -542,6 +589,11 @@ def cmd_track(args) -> None:
 
     ds = load_dataset(args.data, annotated_only=args.annotated_only, angle=args.angle)
     det = _detector(args.method, ds)
+    if hasattr(det, "check_room"):     # a detector of one room's coordinates: the recording's room
+        try:
+            det.check_room(ds.extent)
+        except ValueError as e:
+            raise DatasetError(f"{ds.path or ds.name}: {e}") from None
     tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory, margin=args.margin,
                            average=args.average, calibrate=args.calibrate)
     out = Path(args.out)

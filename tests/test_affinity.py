@@ -102,6 +102,8 @@ def test_deprecated_names_still_work_for_one_release(small_affinity, cocktail):
     assert isinstance(old, AffinityDetector)
     with pytest.raises(ValueError, match="kind must be one of"):
         GroupDetector.pretrained(kind="mystery")
+    with pytest.warns(DeprecationWarning, match=r"ospace_lib.pretrained\('anyroom'\)"):
+        assert type(GroupDetector.pretrained("anyroom")) is type(GroupDetector.pretrained("heatmap"))
 
 
 def test_unfitted_and_degenerate_inputs():

@@ -84,6 +84,24 @@ def test_predict_frames_agrees_with_predict(named, cocktail):
     assert det.predict_frames(cocktail.subset(slice(250, 290))) == batch   # a Dataset works too
 
 
+def test_predict_frames_takes_a_robots_own_records(named, cocktail):
+    """Anything with ids, xy and yaw, not only a Frame: the same groups, and bad records
+    refused naming their timestamp (not a crash deep inside the detector)."""
+    import types
+
+    _, det = named
+    frames = _frames(cocktail)[:6]
+    records = [types.SimpleNamespace(timestamp=f.timestamp, ids=f.ids.tolist(), xy=f.xy.tolist(), yaw=f.yaw.tolist())
+               for f in frames]
+    assert det.predict_frames(records) == det.predict_frames(frames)
+    nan = types.SimpleNamespace(timestamp=8, ids=[1, 2, 3], xy=[[1.0, 1.0], [2.2, np.nan], [0.0, 0.0]], yaw=[0, 3, 1])
+    with pytest.raises(ValueError, match=r"frame 8: positions and orientations must be finite"):
+        det.predict_frames([nan])
+    short = types.SimpleNamespace(timestamp=9, ids=[1, 2], xy=[[1.0, 1.0], [2.2, 1.0], [0.0, 0.0]], yaw=[0, 3, 1])
+    with pytest.raises(ValueError, match=r"frame 9: 2 ids for 3 people"):
+        det.predict_frames([short])
+
+
 def test_one_way_to_pick_T(named, cocktail):
     _, det = named
     frames = _frames(cocktail)
@@ -155,6 +173,24 @@ def test_a_checkpoint_gives_back_the_same_groups(named, cocktail, tmp_path):
     for T in ("2/3", "1"):
         assert again.predict_frames(frames, T=T) == det.predict_frames(frames, T=T)
     assert path.read_bytes() == again.save(tmp_path / "twice.npz").read_bytes()   # same detector, same bytes
+
+
+def test_track_refuses_a_room_the_detector_was_not_trained_for(detectors, cocktail, synthetic, tmp_path, capsys):
+    """As predict does: the paper's model reads positions in its training room's coordinates."""
+    from ospace_lib.cli import main
+
+    built = detectors["built"]
+    if "paper" not in built:
+        built["paper"] = _trained("paper", cocktail)
+    det = built["paper"]
+    det.check_room(cocktail.extent)                                  # its own room: no complaint
+    with pytest.raises(ValueError, match="trained for the room"):
+        det.check_room((0.0, 0.0, 99.0, 99.0))
+    path = det.save(tmp_path / "paper.npz")
+    out = tmp_path / "track.jsonl"
+    assert main(["track", "--data", str(synthetic.gcff), "--method", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "trained for the room" in err and str(synthetic.gcff) in err and not out.exists()
 
 
 def test_detection_checks_itself():

@@ -312,6 +312,13 @@ def test_an_unknown_angle_is_refused_for_either_format(tmp_path):
     d = _gcff(tmp_path, [GOOD], [[[1, 2]]])
     with pytest.raises(ValueError, match="angle must be 'head' or 'body', got 'x'"):
         load_dataset(d, angle="x")
+    # body orientations from a file that has one orientation a person: refused, not the head's given
+    with pytest.raises(ValueError, match=r"features.mat has one orientation per person; leave angle='head'"):
+        load_dataset(d, angle="body")
+    t = _ds(tmp_path, "1 ID_1 1.0 1.0 0.0 ID_2 2.0 1.0 3.1\n", "1 < ID_1 ID_2 >\n")
+    assert len(load_dataset(t)) == 1
+    with pytest.raises(ValueError, match=r"features.txt: angle='body' .* one orientation per person"):
+        load_dataset(t, angle="body")
 
 
 def test_a_mat_timestamp_must_be_finite(tmp_path):

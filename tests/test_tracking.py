@@ -131,6 +131,31 @@ def test_observe_tracks_groups_from_elsewhere_and_checks_them():
         GroupTracker(MODEL, memory=-1)
 
 
+def _record(t, ids):
+    """A robot's own record of a frame (not a Frame): three people in a group."""
+    from types import SimpleNamespace
+
+    xy, yaw = _circle((0.0, 0.0), 3)
+    return SimpleNamespace(timestamp=t, ids=ids, xy=xy, yaw=yaw)
+
+
+def test_timestamps_spelled_as_strings_are_ordered_as_numbers():
+    """Files write timestamps as text: "10" then "9" is out of order; a label that is not a
+    number cannot be ordered, and neither breaks the order of the numeric ones around it."""
+    for memory in (0, 3):
+        tr = GroupTracker(MODEL, memory=memory)
+        tr.update(_record("10", [1, 2, 3]))
+        with pytest.raises(ValueError, match=r"frame '9': not after the last frame tracked \('10'\)"):
+            tr.update(_record("9", [1, 2, 3]))
+        tr.update(_record(np.int64(11), [1, 2, 3]))
+        tr.update(_record("camera A", [1, 2, 3]))
+        with pytest.raises(ValueError, match=r"frame 10.5: not after the last frame tracked \(np.int64\(11\)\)"):
+            tr.update(_record(10.5, [1, 2, 3]))
+        with pytest.raises(ValueError, match="frame 'nan': the timestamp is not a finite number"):
+            tr.update(_record("nan", [1, 2, 3]))
+        assert tr.update(_record("12", [1, 2, 3])).groups[0].members == (1, 2, 3)
+
+
 def test_a_tracker_refuses_frames_it_cannot_take():
     """Frames out of time order or twice, a person in two groups, repeated ids, a NaN
     timestamp, something that is not a frame, an unknown T: each a ValueError naming the
@@ -144,6 +169,9 @@ def test_a_tracker_refuses_frames_it_cannot_take():
            (lambda: tr.observe(float("nan"), [1, 2], [(1, 2)]), "frame nan: the timestamp is not a finite number"),
            (lambda: tr.update(None), "update takes a frame with ids, xy and yaw"),
            (lambda: tr.update((1, 2)), "update takes a frame"),
+           (lambda: tr.update(_record(11, [1, 2, 3, 4])), "frame 11: 4 ids for 3 people"),
+           (lambda: tr.update(_record(11, [1, 2])), "frame 11: 2 ids for 3 people"),
+           (lambda: tr.update(_record("9.5", [1, 2, 3])), r"frame '9.5': not after the last frame tracked \(10\)"),
            (lambda: GroupTracker(MODEL, T="0.5"), "T must be None, '2/3' or '1'")]
     for call, message in bad:
         with pytest.raises(ValueError, match=message):
@@ -417,6 +445,24 @@ def test_calibrate_warns_of_units_as_the_plain_tracker_does():
     for kw in ({}, {"average": 3}, {"calibrate": True}, {"calibrate": True, "average": 3}):
         with pytest.warns(UnitsWarning, match="degrees"):
             GroupTracker(ospace_lib.pretrained(), **kw).update(frame)
+
+
+def test_a_tracker_warns_of_units_once_not_every_frame():
+    import warnings
+
+    import ospace_lib
+    from ospace_lib.validation import UnitsWarning
+
+    for kw in ({}, {"average": 3}, {"calibrate": True}):
+        tr = GroupTracker(ospace_lib.pretrained(), **kw)
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            for t in range(5):
+                rec = _record(t, [1, 2, 3])
+                rec.xy = rec.xy * 100                  # centimetres, every frame
+                tr.update(rec)
+        units = [w for w in seen if issubclass(w.category, UnitsWarning)]
+        assert len(units) == 1 and "frame 0: positions look like centimetres" in str(units[0].message), kw
 
 
 def test_the_cli_takes_calibrate(synthetic, tmp_path, capsys):
