@@ -75,18 +75,17 @@ def cmd_predict(args):
                 raise CliError(f"{ds.name} has no published GCFF parameters (settings_gc.mat); give --stride and "
                                f"--mdl (in a new room, say Cocktail Party's --stride {FIXED_GCFF['stride']} "
                                f"--mdl {FIXED_GCFF['mdl']}), or --adapt-frames A:B to tune them on labelled frames")
-            groups = _named(ds, lambda: GCFF(stride=stride, mdl=mdl).predict_frames(ds.frames))
+            try:                 # a bad --stride or --mdl is the command's, not the recording's
+                model = GCFF(stride=stride, mdl=mdl)
+            except ValueError as e:
+                raise CliError(f"--stride {stride} --mdl {mdl}: {e}") from None
+            groups = _named(ds, lambda: model.predict_frames(ds.frames))
     elif args.method in ("model", "dante"):
         if not args.model:
             what = "a DANTE checkpoint (from train --method dante)" if args.method == "dante" else \
                 "a checkpoint file or a pretrained name"
             raise CliError(f"--method {args.method} needs --model CKPT ({what})")
-        from .registry import WEIGHTS, load, pretrained
-
-        if not Path(args.model).exists() and args.model in WEIGHTS:
-            det = pretrained(args.model)
-        else:
-            det = load(args.model)
+        det = load_named_or_file(args.model)
         if args.method == "dante":
             from .baselines.dante import DanteDetector
 
@@ -109,6 +108,18 @@ def cmd_predict(args):
         raise CliError(f"unknown method {args.method!r}")
     write_predictions(args.out, ds.frames, groups)
     print(f"wrote {len(ds.frames)} frames to {args.out}", file=sys.stderr)
+
+
+def load_named_or_file(model: str):
+    """``pretrained(model)`` for a registered name (unless a file of that name exists),
+    else the checkpoint file ``model``; neither is a CliError that lists the names."""
+    from .registry import WEIGHTS, load, pretrained
+
+    if Path(model).exists():
+        return load(model)
+    if model in WEIGHTS:
+        return pretrained(model)
+    raise CliError(f"{model}: no such checkpoint file, nor a pretrained name ({', '.join(sorted(WEIGHTS))})")
 
 
 def _named(ds, detect):
@@ -139,12 +150,27 @@ def cmd_score(args):
     print(json.dumps(res, indent=None if args.compact else 2))
 
 
+def _writable(path) -> Path:
+    """``path``'s folder made and checked writable before a long run, so that a run is not
+    lost at its end for an output it cannot write."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    probe = path.parent / f".{path.name}.write-test"
+    try:
+        probe.write_bytes(b"")
+    except OSError as e:
+        raise CliError(f"{path}: cannot write there ({e.strerror or e})") from None
+    probe.unlink()
+    return path
+
+
 def cmd_train(args):
     from .datasets import load_dataset
     from .experiments.splits import dataset_room_image, part_frames, split_parts
 
     if len(args.data) != 1:
         raise CliError("training on several rooms at once is not supported yet: give one --data")
+    _writable(args.out)
     ds = load_dataset(args.data[0])
     parts = split_parts(len(ds), args.split)
     train = part_frames(ds, parts["train"])
@@ -188,11 +214,11 @@ def cmd_pretrain(args):
 
     # a new file unless told otherwise: a machine that rounds otherwise builds other bytes,
     # and the committed file would then no longer pass its registered checksum
-    path = build_pretrained(Path(args.out))
+    path = build_pretrained(_writable(args.out))
     digest, want = hashlib.sha256(path.read_bytes()).hexdigest(), WEIGHTS["affinity"].sha256
     same = "the committed detector, byte for byte" if digest == want else (
-        f"not the committed file's {want[:12]}: this machine rounds floats otherwise (README, "
-        "`make reproduce` on other machines)")
+        f"not the committed file's {want[:12]}: this machine rounds floats otherwise, so its trees "
+        "differ in the last digits; ospace_lib.pretrained() keeps loading the committed file")
     print(f"wrote {path}: SHA-256 {digest[:12]}, {same}", file=sys.stderr)
 
 
@@ -272,7 +298,11 @@ def build_parser() -> argparse.ArgumentParser:
                          "ospace_lib/pretrained/affinity.npz, is replaced only when named)")
     pt.set_defaults(func=cmd_pretrain)
 
-    r = sub.add_parser("reproduce", help="run every experiment and write reports/")
+    r = sub.add_parser("reproduce", help="run every experiment and write reports/",
+                       description="Run every experiment into --out (results.json, results.md, preds/). "
+                                   "Without --quick it also rebuilds both committed detectors: in a clone of "
+                                   "the repository it replaces ospace_lib/pretrained/'s files; an installed "
+                                   "package is never written into, and they go to OUT/pretrained/.")
     r.add_argument("--out", default="reports/")
     r.add_argument("--quick", action="store_true", help="short schedules (for smoke tests)")
     r.add_argument("--paper-only", action="store_true", help="skip the beyond-the-paper experiments")
@@ -299,12 +329,13 @@ def _slices_joined(argv) -> list:
 def main(argv=None) -> int:
     from .datasets import DatasetError
     from .fetch import FetchError
+    from .model import MobileNetWeightsError
     from .predictions import PredictionError
 
     args = build_parser().parse_args(_slices_joined(sys.argv[1:] if argv is None else argv))
     try:
         args.func(args)
-    except (CliError, DatasetError, FetchError, PredictionError) as e:
+    except (CliError, DatasetError, FetchError, PredictionError, MobileNetWeightsError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except (OSError, ValueError) as e:

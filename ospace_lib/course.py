@@ -238,6 +238,10 @@ def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
     notebooks under ``lessons/`` and the report (``results.md`` and its figures) under
     ``results/``. Returns ``dest``."""
     root, dest = Path(root), Path(dest)
+    missing = [d for d in ("docs", "notebooks") if not (root / d).is_dir()]
+    if missing:
+        raise CourseError(f"{root}: no {' or '.join(d + '/' for d in missing)} here; the course site is built from "
+                          "a clone of the repository (an installed package holds the library alone)")
     if dest.exists():
         shutil.rmtree(dest)
     shutil.copytree(root / "docs", dest)
@@ -330,7 +334,11 @@ def main(argv=None) -> int:
                 print(f"{p}: stream outputs merged")
         return 0
     if len(argv) == 2 and argv[0] == "book":
-        index = build_book(argv[1])
+        try:
+            index = build_book(argv[1])
+        except CourseError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
         print(f"course site: {index}")
         return 0
     if len(argv) != 2:

@@ -647,8 +647,13 @@ def find_dataset(name_or_path) -> Path:
         tried.append(str(cand))
         if _looks_like_dataset(cand):
             return cand
-    known = ", ".join(KNOWN_DATASETS)
-    hint = f"python -m ospace_lib fetch {s}" if s in KNOWN_DATASETS else f"known names: {known}"
+    from .fetch import SOURCES   # the names fetch can download (DANTE's Cocktail Party file too)
+
+    where = "set OSPACE_DATA to the folder that holds gcff/ and dsutils/, or give the dataset's folder"
+    if s in SOURCES:
+        hint = f"python -m ospace_lib fetch {s} downloads it; or {where}"
+    else:
+        hint = f"known names: {', '.join(SOURCES)}; or {where}"
     raise DatasetError(f"dataset {s!r} not found (looked in {', '.join(tried) or 'no data roots'}); {hint}")
 
 

@@ -9,9 +9,11 @@ from __future__ import annotations
 import json
 import math
 import numbers
-from decimal import Decimal
+from decimal import Decimal, InvalidOperation
 from pathlib import Path
 from typing import Sequence
+
+import numpy as np
 
 from .datasets import Dataset
 from .groups import repeated_members
@@ -26,12 +28,19 @@ class PredictionError(ValueError):
 
 
 def _key(ts):
-    """Timestamps compare as numbers (1.0 == 1), exactly (as decimals, so that long integer
-    timestamps stay apart), anything else as text."""
+    """Timestamps compare as numbers (1.0 == 1, and "1" == 1: a number written as text is
+    the same moment), exactly (as decimals, so that long integer timestamps stay apart),
+    anything else as text."""
     if isinstance(ts, bool):
         return str(ts)
     if isinstance(ts, numbers.Real) and math.isfinite(ts):
         return Decimal(str(ts))
+    if isinstance(ts, str):
+        try:
+            d = Decimal(ts.strip())
+        except InvalidOperation:
+            return ts
+        return d if d.is_finite() else ts
     return str(ts)
 
 
@@ -104,7 +113,18 @@ def groups_for_frames(preds: dict, frames: Sequence, source="predictions") -> li
         more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
         raise PredictionError(f"{source}: no prediction for {len(missing)} frame(s), timestamps "
                               f"{', '.join(map(str, missing[:3]))}{more}")
-    return [preds[_key(f.timestamp)] for f in frames]
+    out = []
+    for f in frames:
+        groups = preds[_key(f.timestamp)]
+        present = set(np.asarray(f.ids).tolist())
+        unknown = sorted({m for g in groups for m in g} - present)
+        if unknown:
+            more = f" and {len(unknown) - 5} more" if len(unknown) > 5 else ""
+            raise PredictionError(f"{source}: frame {f.timestamp!r}: predicted person id(s) "
+                                  f"{', '.join(map(str, unknown[:5]))}{more} are not among the frame's "
+                                  f"{len(present)} people (predictions of another recording?)")
+        out.append(groups)
+    return out
 
 
 def parse_frames(spec: str | None) -> slice:

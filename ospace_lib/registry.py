@@ -67,14 +67,15 @@ class Weights:
         """The file's path, once its SHA-256 is the registered one."""
         if not self.path.is_file():
             raise FileNotFoundError(f"{self.path}: the pretrained detector {self.name!r} is missing from this "
-                                    "installation (reinstall, or rebuild it with `make reproduce` or `python -m ospace_lib "
-                                    f"pretrain --out {self.path}`)")
+                                    "installation: reinstall the package (pip install --force-reinstall ospace_lib), "
+                                    "or in a clone of the repository git checkout the file")
         digest = hashlib.sha256(self.path.read_bytes()).hexdigest()
         if digest != self.sha256:
             raise CheckpointError(f"{self.path}: SHA-256 {digest} is not the registered {self.sha256} of "
-                                  f"{self.name!r}; the file was changed (restore it: git checkout or reinstall; "
-                                  "a rebuild gives the registered bytes only on machines like the one that wrote "
-                                  "reports/, else update the registry after `make reproduce`)")
+                                  f"{self.name!r}; the file was changed: reinstall the package (pip install "
+                                  "--force-reinstall ospace_lib), or in a clone of the repository git checkout the "
+                                  "file (a rebuild gives the registered bytes only on machines that round floats like "
+                                  "the one that built it; elsewhere load the rebuilt file with ospace_lib.load)")
         return self.path
 
 

@@ -142,7 +142,8 @@ def load_results(path: Path | str | None = None) -> Results:
     prediction files are taken relative to the folder above ``reports/``."""
     path = RESULTS_PATH if path is None else Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"{path} does not exist: `make reproduce` (python -m ospace_lib reproduce) writes it")
+        raise FileNotFoundError(f"{path} does not exist: python -m ospace_lib reproduce --out {path.parent} writes it "
+                                "(`make reproduce` in a clone of the repository, which ships it)")
     data = json.loads(path.read_text())
     if "experiments" not in data:
         raise ValueError(f"{path}: no 'experiments' list; not a results.json written by reproduce")

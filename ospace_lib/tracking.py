@@ -577,11 +577,9 @@ def _detector(method, ds):
         if ds.stride is None or ds.mdl is None:
             raise ValueError(f"{ds.name} has no published GCFF parameters; use --method affinity")
         return GCFF(stride=ds.stride, mdl=ds.mdl)
-    from .registry import WEIGHTS, load, pretrained
+    from .cli import load_named_or_file
 
-    if not Path(method).exists() and method in WEIGHTS:
-        return pretrained(method)
-    return load(method)
+    return load_named_or_file(method)
 
 
 def cmd_track(args) -> None:

@@ -145,3 +145,11 @@ def test_chromium_screenshot_of_a_lesson_is_not_blank(site, tmp_path):
     w, h = struct.unpack(">II", data[16:24])
     assert (w, h) == (1200, 1600)
     assert len(data) > 50_000, "a page with text and figures does not compress to a few kilobytes"
+
+
+def test_the_site_needs_a_clone_of_the_repository(tmp_path):
+    """An installed package has no docs/ or notebooks/: one clear error, not a traceback."""
+    from ospace_lib.course import CourseError, stage_book
+
+    with pytest.raises(CourseError, match=r"no docs/ or notebooks/ here; the course site is built from a clone"):
+        stage_book(tmp_path / "site", root=tmp_path / "site-packages")

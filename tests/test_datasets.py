@@ -93,9 +93,11 @@ def test_dantes_protocol_in_sequential_folds():
 def test_find_dataset_errors(tmp_path, monkeypatch):
     monkeypatch.setenv("OSPACE_DATA", str(tmp_path))
     monkeypatch.setenv("OSPACE_CACHE", str(tmp_path / "cache"))
-    with pytest.raises(DatasetError, match="fetch CocktailParty"):
+    with pytest.raises(DatasetError, match="fetch CocktailParty downloads it; or set OSPACE_DATA"):
         find_dataset("CocktailParty")
-    with pytest.raises(DatasetError, match="known names"):
+    with pytest.raises(DatasetError, match="fetch dsutils/CocktailParty downloads it"):   # DANTE's file
+        find_dataset("dsutils/CocktailParty")
+    with pytest.raises(DatasetError, match=r"known names: CocktailParty, .*dsutils/CocktailParty; or set OSPACE_DATA"):
         find_dataset("NoSuchDataset")
     with pytest.raises(DatasetError, match="no such dataset folder"):
         find_dataset(tmp_path / "absent")

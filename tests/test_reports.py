@@ -61,3 +61,17 @@ def test_the_put_forward_model_has_every_required_part(results):
     for n in ("CoffeeBreak/Seq1", "CoffeeBreak/Seq2", "SALSA"):
         assert any(e["name"] == PUT_FORWARD and e["dataset"] == n and e["part"] == "test" for e in ex)
         assert any(e["name"] == "beyond-lodo" and e["dataset"] == n for e in ex)
+
+
+def test_reproduce_rebuilds_the_detectors_in_a_clone_and_never_into_an_installed_package(monkeypatch, tmp_path):
+    from types import SimpleNamespace
+
+    import ospace_lib.registry as registry
+    from ospace_lib.experiments.beyond import rebuilt_detector_path
+
+    here = Path(registry.WEIGHTS["affinity"].path)
+    assert (here.parents[2] / "pyproject.toml").is_file()          # this test runs in a clone
+    assert rebuilt_detector_path("affinity", tmp_path / "reports") == here
+    installed = tmp_path / "site-packages" / "ospace_lib" / "pretrained" / "affinity.npz"
+    monkeypatch.setitem(registry.WEIGHTS, "affinity", SimpleNamespace(path=installed))
+    assert rebuilt_detector_path("affinity", tmp_path / "reports") == tmp_path / "reports" / "pretrained" / "affinity.npz"

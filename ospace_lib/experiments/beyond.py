@@ -130,14 +130,31 @@ def build_pretrained(path: Path | None = None, seed: int = 0) -> Path:
     """Train the put-forward detector on the seq80 training parts of every dataset and
     :data:`SYNTHETIC_SCENES` synthetic scenes (cut tuned on the datasets' validation
     parts) and save it, by default as the committed checkpoint
-    (``ospace_lib.pretrained("affinity")``'s file)."""
+    (``ospace_lib.pretrained("affinity")``'s file) in a clone of the repository, and as
+    ``pretrained/affinity.npz`` under the working directory for an installed package
+    (:func:`rebuilt_detector_path`)."""
     from ..beyond.affinity import AffinityDetector
-    from ..registry import WEIGHTS
 
     data = {n: load_dataset(n) for n in ALL_DATASETS}
     det = AffinityDetector(seed=seed).fit(*_pair_training(data))
     det.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
-    return det.save(WEIGHTS["affinity"].path if path is None else path)
+    if path is None:
+        path = rebuilt_detector_path("affinity", Path.cwd())
+        path.parent.mkdir(parents=True, exist_ok=True)
+    return det.save(path)
+
+
+def rebuilt_detector_path(name: str, out: Path) -> Path:
+    """Where ``reproduce`` writes the detector it rebuilds for ``pretrained(name)``: the
+    package's own file in a clone of the repository (``pyproject.toml`` beside the package),
+    where the committed detectors are rebuilt; ``out/pretrained/<file>`` for an installed
+    package, which is never written into (its registry checks the files it ships)."""
+    from ..registry import WEIGHTS
+
+    path = Path(WEIGHTS[name].path)
+    if (path.parents[2] / "pyproject.toml").is_file():
+        return path
+    return Path(out) / "pretrained" / path.name
 
 
 #: Cocktail Party's five sequential folds under both protocols, ours then DANTE's.
@@ -173,11 +190,17 @@ def dsutils_fold_runs(data, out: Path, entry, cache=None, seed: int = 0, **aff_k
     return entries
 
 
+def _saved(det, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    det.save(path)
+    _log(f"wrote the rebuilt detector {path}")
+
+
 def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
     """Run every ``beyond-`` experiment; ``entry`` makes a results.json entry from a written
-    prediction file (see reproduce). Unless ``quick``, rewrites both committed checkpoints."""
+    prediction file (see reproduce). Unless ``quick``, rebuilds both committed detectors
+    (:func:`rebuilt_detector_path` says where they go)."""
     from ..beyond.affinity import AffinityDetector, FeatureCache
-    from ..registry import WEIGHTS
     from ..beyond.anyroom import AnyRoomConfig, fit_anyroom
     from ..baselines.gcff import tune_gcff
     from ..train import TrainConfig, fit
@@ -220,7 +243,7 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
         entries += _write(det, data[n], HEATMAP_ANYROOM, "seq80", out, entry,
                           [("val", q["val"]), ("test", q["test"])])
     if not quick:
-        det.save(WEIGHTS["anyroom"].path)
+        _saved(det, rebuilt_detector_path("anyroom", out))
     stamp(f"{HEATMAP_ANYROOM} seq80", t)
 
     # --- pair affinities: geometry alone, then with GCFF's co-memberships ----------------
@@ -248,7 +271,7 @@ def beyond_runs(out: Path, entry, quick: bool = False, seed: int = 0) -> list:
                                            [("val", q["val"]), ("test", q["test"])], cache)
             if not quick:
                 aff.history["synthetic_scenes"] = {"n": SYNTHETIC_SCENES, "seed": SCENES_SEED}
-                aff.save(WEIGHTS["affinity"].path)
+                _saved(aff, rebuilt_detector_path("affinity", out))
         stamp(f"{PUT_FORWARD} {split}", t)
         if split != "seq80":  # what the synthetic scenes cost on Cocktail Party's own folds
             t = time.time()

@@ -204,8 +204,10 @@ def reproduce(out: Path = Path("reports"), quick: bool = False, root: Path | Non
     """Run the experiments and write ``results.json``, ``results.md`` and ``preds/``.
 
     Prediction files are recorded relative to ``root`` (default: the working directory).
-    Unless ``quick``, the beyond-the-paper runs also rewrite the committed checkpoints in
-    ``ospace_lib/pretrained/``, wherever the command runs from."""
+    Unless ``quick``, the beyond-the-paper runs also rebuild both committed detectors: in a
+    clone of the repository they replace ``ospace_lib/pretrained/``'s files, wherever the
+    command runs from; an installed package is never written into, and they go to
+    ``out/pretrained/`` instead (:func:`~ospace_lib.experiments.beyond.rebuilt_detector_path`)."""
     root = Path.cwd() if root is None else Path(root)
     out = Path(out)
     if not out.is_absolute():
