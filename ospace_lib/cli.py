@@ -85,7 +85,9 @@ def cmd_predict(args):
             what = "a DANTE checkpoint (from train --method dante)" if args.method == "dante" else \
                 "a checkpoint file or a pretrained name"
             raise CliError(f"--method {args.method} needs --model CKPT ({what})")
-        det = load_named_or_file(args.model)
+        from .registry import load_name_or_file
+
+        det = load_name_or_file(args.model)
         if args.method == "dante":
             from .baselines.dante import DanteDetector
 
@@ -108,18 +110,6 @@ def cmd_predict(args):
         raise CliError(f"unknown method {args.method!r}")
     write_predictions(args.out, ds.frames, groups)
     print(f"wrote {len(ds.frames)} frames to {args.out}", file=sys.stderr)
-
-
-def load_named_or_file(model: str):
-    """``pretrained(model)`` for a registered name (unless a file of that name exists),
-    else the checkpoint file ``model``; neither is a CliError that lists the names."""
-    from .registry import WEIGHTS, load, pretrained
-
-    if Path(model).exists():
-        return load(model)
-    if model in WEIGHTS:
-        return pretrained(model)
-    raise CliError(f"{model}: no such checkpoint file, nor a pretrained name ({', '.join(sorted(WEIGHTS))})")
 
 
 def _named(ds, detect):

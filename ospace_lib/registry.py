@@ -21,7 +21,7 @@ from pathlib import Path
 
 from .checkpoint import CheckpointError, load_any
 
-__all__ = ["Weights", "WEIGHTS", "PRETRAINED_DIR", "pretrained", "load"]
+__all__ = ["Weights", "WEIGHTS", "PRETRAINED_DIR", "pretrained", "load", "load_name_or_file"]
 
 #: Where the committed checkpoints live (inside the installed package).
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"
@@ -157,3 +157,14 @@ def pretrained(name: str = "affinity", *, T=None, calibrate_on=None):
     if T is not None:
         det.T = T
     return det
+
+
+def load_name_or_file(model: str):
+    """The detector a command line names: the checkpoint file ``model`` when it exists,
+    else ``pretrained(model)`` for a registered name; neither is a FileNotFoundError that
+    lists the registered names."""
+    if Path(model).exists():
+        return load(model)
+    if model in WEIGHTS:
+        return pretrained(model)
+    raise FileNotFoundError(f"{model}: no such checkpoint file, nor a pretrained name ({', '.join(sorted(WEIGHTS))})")

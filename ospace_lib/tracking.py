@@ -577,9 +577,9 @@ def _detector(method, ds):
         if ds.stride is None or ds.mdl is None:
             raise ValueError(f"{ds.name} has no published GCFF parameters; use --method affinity")
         return GCFF(stride=ds.stride, mdl=ds.mdl)
-    from .cli import load_named_or_file
+    from .registry import load_name_or_file
 
-    return load_named_or_file(method)
+    return load_name_or_file(method)
 
 
 def cmd_track(args) -> None:

@@ -6,9 +6,9 @@ from ospace_lib.augment import FLIPS, flip_array, flip_frame
 from ospace_lib.datasets import seq_split
 from ospace_lib.detector import GroupDetector
 from ospace_lib.experiments.splits import dataset_room_image
-from ospace_lib.features import Normalizer, encode_scenes
-from ospace_lib.model import OSpaceNet, PeopleEncoder, RoomEncoder, mobilenet_weights_path
-from ospace_lib.ospace import Grid, frame_heatmap
+from ospace_lib.features import encode_scenes
+from ospace_lib.model import PeopleEncoder, RoomEncoder, mobilenet_weights_path
+from ospace_lib.ospace import frame_heatmap
 from ospace_lib.train import TrainConfig, example_weights, fit, flipped_examples
 
 

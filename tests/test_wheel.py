@@ -21,8 +21,6 @@ import sys
 import sysconfig
 from pathlib import Path
 
-import pytest
-
 from ospace_lib import _compiled
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -34,7 +34,6 @@ average linkage once a frame (:func:`linkage_path`) and cuts it at every thresho
 from __future__ import annotations
 
 import copy
-from typing import Sequence
 
 import numpy as np
 

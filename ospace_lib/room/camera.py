@@ -7,7 +7,7 @@ and ``v`` down. The floor homography is ``H = K [r1 r2 t]``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
