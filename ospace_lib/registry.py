@@ -67,14 +67,14 @@ class Weights:
         """The file's path, once its SHA-256 is the registered one."""
         if not self.path.is_file():
             raise FileNotFoundError(f"{self.path}: the pretrained detector {self.name!r} is missing from this "
-                                    "installation: reinstall the package (pip install --force-reinstall ospace_lib), "
-                                    "or in a clone of the repository git checkout the file")
+                                    "installation: reinstall the package (pip install --force-reinstall, from the wheel "
+                                    "or folder it came from), or in a clone of the repository git checkout the file")
         digest = hashlib.sha256(self.path.read_bytes()).hexdigest()
         if digest != self.sha256:
             raise CheckpointError(f"{self.path}: SHA-256 {digest} is not the registered {self.sha256} of "
                                   f"{self.name!r}; the file was changed: reinstall the package (pip install "
-                                  "--force-reinstall ospace_lib), or in a clone of the repository git checkout the "
-                                  "file (a rebuild gives the registered bytes only on machines that round floats like "
+                                  "--force-reinstall, from the wheel or folder it came from), or in a clone of the "
+                                  "repository git checkout the file (a rebuild gives the registered bytes only on machines that round floats like "
                                   "the one that built it; elsewhere load the rebuilt file with ospace_lib.load)")
         return self.path
 
