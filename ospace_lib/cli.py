@@ -51,6 +51,7 @@ def _adapt_frames(ds, spec):
 def cmd_predict(args):
     from .predictions import write_predictions
 
+    _writable(args.out)
     ds = _load(args.data, args.angle, annotated_only=not args.all_frames)
     adapt = _adapt_frames(ds, args.adapt_frames) if args.adapt_frames is not None else None
     if args.method == "gcff":
@@ -58,6 +59,9 @@ def cmd_predict(args):
 
         if args.calibrate:
             raise CliError("--calibrate is for --method model (GCFF has no cut to calibrate; use --adapt-frames)")
+        if args.tuned_for and adapt is None:
+            raise CliError("--tuned-for picks a detector's decisions for a T; GCFF has one setting for both "
+                           "(give --adapt-frames A:B to tune it for that T)")
         from .reference import FIXED_GCFF
 
         if adapt is not None:
@@ -144,7 +148,12 @@ def _writable(path) -> Path:
     """``path``'s folder made and checked writable before a long run, so that a run is not
     lost at its end for an output it cannot write."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_dir():
+        raise CliError(f"{path}: is a folder; give a file name for the output")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CliError(f"{path}: cannot make its folder ({e.strerror or e})") from None
     probe = path.parent / f".{path.name}.write-test"
     try:
         probe.write_bytes(b"")

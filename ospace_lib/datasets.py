@@ -375,10 +375,18 @@ def _cell_list(path, name, v):
     return list(v.reshape(-1))
 
 
-def _mat_scalar(x):
+def _mat_scalar(path, name, x):
+    """``name`` of ``path`` (a .mat) as one positive finite number, else a DatasetError."""
     x = np.asarray(x).reshape(-1)
-    v = x[0].item()
-    return int(v) if float(v).is_integer() else float(v)
+    try:
+        if x.size != 1:
+            raise ValueError
+        v = float(x[0].item())
+    except (TypeError, ValueError):
+        raise DatasetError(f"{path}: {name!r} must be one number, got {x.tolist()!r}") from None
+    if not (np.isfinite(v) and v > 0):
+        raise DatasetError(f"{path}: {name!r} must be a positive finite number, got {v}")
+    return int(v) if v.is_integer() else v
 
 
 def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
@@ -413,12 +421,13 @@ def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
         if t not in index:
             raise DatasetError(f"{gpath}: {where}: no features with that timestamp in {fpath.name}")
         try:
-            groups = tuple(
-                tuple(int(round(float(m))) for m in np.asarray(g).reshape(-1))
-                for g in np.asarray(cell, dtype=object).reshape(-1)
-            )
+            members = [np.asarray(g, dtype=float).reshape(-1) for g in np.asarray(cell, dtype=object).reshape(-1)]
         except (TypeError, ValueError) as e:
             raise DatasetError(f"{gpath}: {where}: groups are not lists of ids ({e})") from None
+        bad = [float(m) for g in members for m in g if not (np.isfinite(m) and m == np.round(m) and abs(m) < 2**63)]
+        if bad:
+            raise DatasetError(f"{gpath}: {where}: person id {bad[0]!r} is not a whole number")
+        groups = tuple(tuple(int(m) for m in g) for g in members)
         groups_at[t] = (groups, where)
 
     frames, notes, units = [], [], _UnitsTally(fpath)
@@ -453,8 +462,8 @@ def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
     spath = folder / "settings_gc.mat"
     if spath.exists():
         sm = _loadmat(spath, ["stride", "mdl"])
-        stride = _mat_scalar(sm["stride"]) / CM_PER_M
-        mdl = _mat_scalar(sm["mdl"]) / CM_PER_M**2
+        stride = _mat_scalar(spath, "stride", sm["stride"]) / CM_PER_M
+        mdl = _mat_scalar(spath, "mdl", sm["mdl"]) / CM_PER_M**2
     if "FoV" in fm:
         fov = np.asarray(fm["FoV"], dtype=float).reshape(-1)
         if fov.size != 4 or not np.all(np.isfinite(fov)) or fov[2] <= fov[0] or fov[3] <= fov[1]:
@@ -483,7 +492,10 @@ def _parse_id(tok, src, where):
 
 
 def _parse_float(tok, src, where, what):
+    # Python's float() also reads "3_5" as 35 and non-ASCII digits: a file's number is plain ASCII
     try:
+        if "_" in tok or not tok.isascii():
+            raise ValueError
         return float(tok)
     except ValueError:
         raise DatasetError(f"{src}: {where}: {what} {tok!r} is not a number") from None

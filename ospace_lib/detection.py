@@ -250,6 +250,9 @@ def as_frames(frames) -> list:
     """
     from .datasets import Frame
 
+    if isinstance(frames, Frame) or (hasattr(frames, "xy") and hasattr(frames, "yaw")):
+        raise ValueError("this takes a sequence of frames (a Dataset or a list of them), got one frame: "
+                         "give [frame], or predict(frame.xy, frame.yaw) for its Detection")
     if hasattr(frames, "frames"):
         frames = frames.frames
     out = []

@@ -592,9 +592,20 @@ def cmd_track(args) -> None:
             det.check_room(ds.extent)
         except ValueError as e:
             raise DatasetError(f"{ds.path or ds.name}: {e}") from None
-    tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory, margin=args.margin,
-                           average=args.average, calibrate=args.calibrate)
+    if args.tuned_for and not hasattr(det, "thresholds_") and not hasattr(det, "decoders"):
+        raise DatasetError(f"--tuned-for picks a detector's decisions for a T; {type(det).__name__} has one "
+                           "setting for both")
+    try:
+        tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory, margin=args.margin,
+                               average=args.average, calibrate=args.calibrate)
+    except ValueError as e:   # memory, smooth, average, margin: each message starts with its parameter
+        msg = str(e)
+        first = msg.split(" ", 1)[0]
+        raise DatasetError(f"--{msg}" if first in ("memory", "smooth", "margin", "average", "calibrate")
+                           else msg) from None
     out = Path(args.out)
+    if out.is_dir():
+        raise DatasetError(f"{out}: is a folder; give a file name for the output")
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", encoding="utf-8") as fh:
         for f in ds.frames:

@@ -100,6 +100,12 @@ def check_positions(xy, yaw, *, where: str | None = None, check_units: bool = Tr
         If a value is not a finite number or lies beyond :data:`MAX_POSITION`, the shapes
         are not (P, 2) and (P,), or the lengths differ.
     """
+    for name, a in (("positions", xy), ("orientations", yaw)):
+        if np.ma.isMaskedArray(a) and np.ma.is_masked(a):
+            raise ValueError(f"{name} are a masked array with masked values: drop those people, or fill them")
+        kind = np.asarray(a).dtype.kind if isinstance(a, np.ndarray) else None
+        if kind in ("b", "c"):       # a cast would pass True as 1.0 and drop an imaginary part
+            raise ValueError(f"{name} must be real numbers, got a {np.asarray(a).dtype} array")
     try:
         xy = np.asarray(xy, dtype=float)
         yaw = np.asarray(yaw, dtype=float)

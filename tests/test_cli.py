@@ -246,3 +246,20 @@ def test_score_reads_a_timestamp_written_as_text_and_refuses_another_recordings_
     assert main(["score", "--data", str(synthetic.dsutils), "--pred", str(wrong)]) == 2
     err = capsys.readouterr().err
     assert f"frame {lines[k]['timestamp']!r}: predicted person id(s) 999 are not among the frame's" in err
+
+
+def test_options_that_cannot_work_are_refused_before_the_run(tmp_path, capsys, synthetic):
+    data = ["--data", str(synthetic.gcff)]
+    folder = tmp_path / "out"
+    folder.mkdir()
+    for cmd in (["predict", "--method", "gcff", "--stride", "0.7", "--mdl", "3.0"] + data + ["--out", str(folder)],
+                ["train", "--epochs", "1"] + data + ["--out", str(folder)],
+                ["track", "--method", "gcff"] + data + ["--out", str(folder)]):
+        assert main(cmd) == 2
+        assert "is a folder; give a file name for the output" in capsys.readouterr().err, cmd[0]
+    out = str(tmp_path / "x.jsonl")
+    assert main(["predict", "--method", "gcff", "--stride", "0.7", "--mdl", "3.0", "--tuned-for", "1"] + data
+                + ["--out", out]) == 2
+    assert "GCFF has one setting for both" in capsys.readouterr().err
+    assert main(["track", "--memory", "-1"] + data + ["--out", out]) == 2
+    assert "error: --memory must be an integer >= 0, got -1" in capsys.readouterr().err

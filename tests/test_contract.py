@@ -100,6 +100,8 @@ def test_predict_frames_takes_a_robots_own_records(named, cocktail):
     short = types.SimpleNamespace(timestamp=9, ids=[1, 2], xy=[[1.0, 1.0], [2.2, 1.0], [0.0, 0.0]], yaw=[0, 3, 1])
     with pytest.raises(ValueError, match=r"frame 9: 2 ids for 3 people"):
         det.predict_frames([short])
+    with pytest.raises(ValueError, match=r"got one frame: give \[frame\]"):
+        det.predict_frames(frames[0])
 
 
 def test_one_way_to_pick_T(named, cocktail):

@@ -413,3 +413,27 @@ def test_synthetic_dataset_is_seeded(tmp_path, synthetic):
         assert (again.dsutils / name).read_bytes() == (synthetic.dsutils / name).read_bytes()
     assert (other.dsutils / "features.txt").read_bytes() != (synthetic.dsutils / "features.txt").read_bytes()
     assert [f.groups for f in other.frames] == [f.groups for f in synthetic.frames]
+
+
+def test_bad_gcff_settings_fractional_ids_and_odd_numbers_are_refused(tmp_path):
+    """A settings_gc.mat that is not two positive numbers, a group member 199.4, and a number
+    that Python's float() would read but a data file does not mean ("3_5", non-ASCII digits)."""
+    d = _gcff(tmp_path, [GOOD], [[[1, 2]]])
+    assert load_dataset(d).stride is None
+    for settings, message in (({"stride": np.zeros((0, 0)), "mdl": [[300.0]]}, r"'stride' must be one number"),
+                              ({"stride": [[-70.0]], "mdl": [[300.0]]}, r"'stride' must be a positive finite"),
+                              ({"stride": [[70.0]], "mdl": [[np.nan]]}, r"'mdl' must be a positive finite")):
+        sio.savemat(d / "settings_gc.mat", settings)
+        with pytest.raises(DatasetError, match=r"settings_gc.mat: " + message):
+            load_dataset(d)
+    sio.savemat(d / "settings_gc.mat", {"stride": [[70.0]], "mdl": [[30000.0]]})
+    assert (load_dataset(d).stride, load_dataset(d).mdl) == (0.7, 3.0)
+    (tmp_path / "frac").mkdir()
+    f = _gcff(tmp_path / "frac", [GOOD], [[[1, 2.4]]])
+    with pytest.raises(DatasetError, match=r"groundtruth.mat: .*person id 2.4 is not a whole number"):
+        load_dataset(f)
+    for k, tok in enumerate(("3_5", "\u0663.5")):
+        (tmp_path / f"odd{k}").mkdir()
+        t = _ds(tmp_path / f"odd{k}", f"1 ID_1 {tok} 1.0 0.0 ID_2 2.0 1.0 3.1\n", "1 < ID_1 ID_2 >\n")
+        with pytest.raises(DatasetError, match=r"features.txt: line 1: x .* is not a number"):
+            load_dataset(t)

@@ -279,3 +279,14 @@ def test_a_files_units_warning_comes_once_not_again_per_frame(tmp_path):
         bare = SimpleNamespace(ids=ds[0].ids, xy=ds[0].xy, yaw=ds[0].yaw)
         with pytest.warns(UnitsWarning, match="centimetres"):
             det.predict_frames([bare])
+
+
+def test_booleans_complex_numbers_and_masked_values_are_not_positions():
+    with pytest.raises(ValueError, match="positions must be real numbers, got a bool array"):
+        check_positions(np.ones((3, 2), bool), YAW)
+    with pytest.raises(ValueError, match="orientations must be real numbers, got a complex128 array"):
+        check_positions(XY, YAW + 1j)
+    masked = np.ma.masked_array(XY, mask=[[0, 0], [0, 1], [0, 0]])
+    with pytest.raises(ValueError, match="masked array with masked values"):
+        check_positions(masked, YAW)
+    assert np.array_equal(check_positions(np.ma.masked_array(XY), YAW)[0], XY)    # nothing masked: fine
