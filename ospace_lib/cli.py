@@ -145,22 +145,13 @@ def cmd_score(args):
 
 
 def _writable(path) -> Path:
-    """``path``'s folder made and checked writable before a long run, so that a run is not
-    lost at its end for an output it cannot write."""
-    path = Path(path)
-    if path.is_dir():
-        raise CliError(f"{path}: is a folder; give a file name for the output")
+    """:func:`~ospace_lib.validation.check_output_path`, its refusal as a CliError."""
+    from .validation import check_output_path
+
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise CliError(f"{path}: cannot make its folder ({e.strerror or e})") from None
-    probe = path.parent / f".{path.name}.write-test"
-    try:
-        probe.write_bytes(b"")
-    except OSError as e:
-        raise CliError(f"{path}: cannot write there ({e.strerror or e})") from None
-    probe.unlink()
-    return path
+        return check_output_path(path)
+    except ValueError as e:
+        raise CliError(str(e)) from None
 
 
 def cmd_train(args):

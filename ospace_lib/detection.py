@@ -250,7 +250,7 @@ def as_frames(frames) -> list:
     """
     from .datasets import Frame
 
-    if isinstance(frames, Frame) or (hasattr(frames, "xy") and hasattr(frames, "yaw")):
+    if hasattr(frames, "xy") and hasattr(frames, "yaw"):    # a Frame, or a record of one
         raise ValueError("this takes a sequence of frames (a Dataset or a list of them), got one frame: "
                          "give [frame], or predict(frame.xy, frame.yaw) for its Detection")
     if hasattr(frames, "frames"):

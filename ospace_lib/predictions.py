@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import json
 import math
-import numbers
-from decimal import Decimal, InvalidOperation
 from pathlib import Path
 from typing import Sequence
 
@@ -18,6 +16,7 @@ import numpy as np
 from .datasets import Dataset
 from .groups import repeated_members
 from .metrics import score_both
+from .validation import timestamp_value
 
 __all__ = ["PredictionError", "write_predictions", "read_predictions", "groups_for_frames",
            "score_prediction_file", "parse_frames", "check_frames"]
@@ -31,17 +30,8 @@ def _key(ts):
     """Timestamps compare as numbers (1.0 == 1, and "1" == 1: a number written as text is
     the same moment), exactly (as decimals, so that long integer timestamps stay apart),
     anything else as text."""
-    if isinstance(ts, bool):
-        return str(ts)
-    if isinstance(ts, numbers.Real) and math.isfinite(ts):
-        return Decimal(str(ts))
-    if isinstance(ts, str):
-        try:
-            d = Decimal(ts.strip())
-        except InvalidOperation:
-            return ts
-        return d if d.is_finite() else ts
-    return str(ts)
+    v = timestamp_value(ts)
+    return v if v is not None and v.is_finite() else str(ts)
 
 
 def write_predictions(path, frames: Sequence, groups: Sequence[Sequence[Sequence[int]]]) -> Path:

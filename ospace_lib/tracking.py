@@ -63,21 +63,19 @@ The command line: ``python -m ospace_lib track --data CocktailParty --out track.
 from __future__ import annotations
 
 import json
-import math
 import numbers
 import sys
 import warnings
 from collections import deque
 from dataclasses import dataclass, field
-from decimal import Decimal, InvalidOperation
-from pathlib import Path
 
 import numpy as np
 
 from .detection import Detector, as_frames
 from .neighbourhoods import components, triu_pairs
 from .groups import repeated_members
-from .validation import UnitsWarning, _stacklevel_outside_library, check_ids, check_positions, units_problems
+from .validation import (UnitsWarning, _stacklevel_outside_library, check_ids, check_output_path, check_positions,
+                         timestamp_value, units_problems)
 
 __all__ = ["GroupTracker", "InputAverage", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
 
@@ -180,23 +178,6 @@ class InputAverage:
         return out_xy, out_yaw
 
 
-def _time_of(timestamp):
-    """A timestamp as a number to order frames by: a real number, or a string that spells
-    one ("12.5", as data files write them); None for anything else (None, "empty", ...)."""
-    if isinstance(timestamp, bool):
-        return None
-    if isinstance(timestamp, numbers.Integral):
-        return int(timestamp)            # numpy's integers do not compare with a Decimal
-    if isinstance(timestamp, numbers.Real):
-        return float(timestamp)
-    if isinstance(timestamp, str):
-        try:
-            return Decimal(timestamp.strip())
-        except InvalidOperation:
-            return None
-    return None
-
-
 class GroupTracker:
     """Conversational groups tracked over frames (see the module docstring).
 
@@ -296,11 +277,11 @@ class GroupTracker:
         and later than the last numeric one tracked: a tracker takes each moment once, in time
         order (:meth:`reset` to start again). Frames without a numeric timestamp cannot be
         ordered and are taken in the order given."""
-        t = _time_of(timestamp)
+        t = timestamp_value(timestamp)
         if t is not None:
-            if not (t.is_finite() if isinstance(t, Decimal) else math.isfinite(t)):
+            if not t.is_finite():
                 raise ValueError(f"frame {timestamp!r}: the timestamp is not a finite number")
-            if self._last is not None and t <= _time_of(self._last):
+            if self._last is not None and t <= timestamp_value(self._last):
                 raise ValueError(f"frame {timestamp!r}: not after the last frame tracked ({self._last!r}); "
                                  "frames come in time order, each once (reset() to start again)")
         try:
@@ -457,7 +438,7 @@ class GroupTracker:
 
     # ------------------------------------------------------------------ ids and events
     def _assign(self, timestamp, groups) -> TrackedFrame:
-        if _time_of(timestamp) is not None:
+        if timestamp_value(timestamp) is not None:
             self._last = timestamp
         cur = [frozenset(g) for g in groups]
         pairs = []
@@ -603,10 +584,10 @@ def cmd_track(args) -> None:
         first = msg.split(" ", 1)[0]
         raise DatasetError(f"--{msg}" if first in ("memory", "smooth", "margin", "average", "calibrate")
                            else msg) from None
-    out = Path(args.out)
-    if out.is_dir():
-        raise DatasetError(f"{out}: is a folder; give a file name for the output")
-    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        out = check_output_path(args.out)
+    except ValueError as e:
+        raise DatasetError(str(e)) from None
     with open(out, "w", encoding="utf-8") as fh:
         for f in ds.frames:
             try:

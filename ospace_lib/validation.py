@@ -14,15 +14,18 @@ fix.
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import sys
 import warnings
+from decimal import Decimal, InvalidOperation
+from pathlib import Path
 
 import numpy as np
 
 __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
            "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "DEG_FRACTIONAL_SHARE", "DEG_FRACTIONAL_SUSPECT", "check_extent", "check_points", "check_positive",
-           "check_image_size"]
+           "check_image_size", "timestamp_value", "check_output_path"]
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
 #: distance to their nearest neighbour) is above this many metres look like centimetres.
@@ -160,6 +163,42 @@ def _which(frame, what: str) -> str:
     ``predict(xy, yaw)`` has none, and its caller names it (a tracker, by its timestamp)."""
     ts = getattr(frame, "timestamp", None)
     return what if ts is None else f"the frame at timestamp {ts!r}: {what}"
+
+
+def timestamp_value(ts) -> Decimal | None:
+    """A timestamp's value as an exact decimal: of a real number (``1 == 1.0``), or of a
+    string that spells one (``"12.5"``, as data files write them); NaN and infinities
+    included (the caller decides what they mean). None for anything else (None, a label
+    like ``"empty"``, a bool)."""
+    if isinstance(ts, bool):
+        return None
+    if isinstance(ts, numbers.Real):
+        return Decimal(str(ts))
+    if isinstance(ts, str):
+        try:
+            return Decimal(ts.strip())
+        except InvalidOperation:
+            return None
+    return None
+
+
+def check_output_path(path) -> Path:
+    """An output file's ``path``, its folder made and checked writable, before a long run
+    writes it (so that a run is not lost at its end); a ValueError says why it cannot be."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{path}: is a folder; give a file name for the output")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ValueError(f"{path}: cannot make its folder ({e.strerror or e})") from None
+    probe = path.parent / f".{path.name}.write-test"
+    try:
+        probe.write_bytes(b"")
+    except OSError as e:
+        raise ValueError(f"{path}: cannot write there ({e.strerror or e})") from None
+    probe.unlink()
+    return path
 
 
 def _median_nearest_neighbour(xy: np.ndarray) -> float:
