@@ -24,6 +24,15 @@ def _load(name, angle="head", annotated_only=True):
     return load_dataset(name, angle=angle, annotated_only=annotated_only)
 
 
+def _print_notes(ds) -> None:
+    """One line on stderr, after a command that succeeded, when the dataset's files have
+    oddities that were kept or dropped as published (``Dataset.notes``): the first of them
+    and how many there are."""
+    if ds.notes:
+        more = f" (and {len(ds.notes) - 1} more notes: Dataset.notes lists them)" if len(ds.notes) > 1 else ""
+        print(f"note: {ds.notes[0]}{more}", file=sys.stderr)
+
+
 def cmd_fetch(args):
     from .fetch import fetch
 
@@ -114,6 +123,7 @@ def cmd_predict(args):
         raise CliError(f"unknown method {args.method!r}")
     write_predictions(args.out, ds.frames, groups)
     print(f"wrote {len(ds.frames)} frames to {args.out}", file=sys.stderr)
+    _print_notes(ds)
 
 
 def _named(ds, detect):
@@ -142,6 +152,7 @@ def cmd_score(args):
         raise CliError(str(e)) from None
     res = score_prediction_file(ds, args.pred, sl)
     print(json.dumps(res, indent=None if args.compact else 2))
+    _print_notes(ds)
 
 
 def _writable(path) -> Path:
@@ -155,13 +166,12 @@ def _writable(path) -> Path:
 
 
 def cmd_train(args):
-    from .datasets import load_dataset
     from .experiments.splits import dataset_room_image, part_frames, split_parts
 
     if len(args.data) != 1:
         raise CliError("training on several rooms at once is not supported yet: give one --data")
     _writable(args.out)
-    ds = load_dataset(args.data[0])
+    ds = _load(args.data[0])
     parts = split_parts(len(ds), args.split)
     train = part_frames(ds, parts["train"])
     val = part_frames(ds, parts["val"])
@@ -179,6 +189,7 @@ def cmd_train(args):
               f"(epoch {h['best_epoch']} of {h['epochs']} kept, by validation {h['select']}); validation F1 "
               f"after tuning for each T: {h['val_f1_tuned']['2/3']:.3f} (T=2/3), {h['val_f1_tuned']['1']:.3f} "
               f"(T=1); predictions use T={args.tune_T}'s; wrote {args.out}")
+        _print_notes(ds)
         return
     from .augment import FLIPS
     from .train import TrainConfig, fit
@@ -194,6 +205,7 @@ def cmd_train(args):
           f"(best epoch {h['best_epoch']}); validation F1 after tuning for each T: "
           f"{h['val_f1_tuned']['2/3']:.3f} (T=2/3), {h['val_f1_tuned']['1']:.3f} (T=1); predictions use T={cfg.tune_T}'s; "
           f"wrote {args.out}")
+    _print_notes(ds)
 
 
 def cmd_pretrain(args):
