@@ -106,9 +106,14 @@ def check_positions(xy, yaw, *, where: str | None = None, check_units: bool = Tr
     for name, a in (("positions", xy), ("orientations", yaw)):
         if np.ma.isMaskedArray(a) and np.ma.is_masked(a):
             raise ValueError(f"{name} are a masked array with masked values: drop those people, or fill them")
-        kind = np.asarray(a).dtype.kind if isinstance(a, np.ndarray) else None
+        try:
+            kind = np.asarray(a).dtype.kind
+        except (TypeError, ValueError):
+            kind = None              # ragged: the cast below says so
         if kind in ("b", "c"):       # a cast would pass True as 1.0 and drop an imaginary part
-            raise ValueError(f"{name} must be real numbers, got a {np.asarray(a).dtype} array")
+            what = ("bools" if kind == "b" else "complex numbers") if not isinstance(a, np.ndarray) else None
+            raise ValueError(f"{name} must be real numbers, got a {np.asarray(a).dtype} array" if what is None
+                             else f"{name} must be real numbers, got a {type(a).__name__} of {what}")
     try:
         xy = np.asarray(xy, dtype=float)
         yaw = np.asarray(yaw, dtype=float)

@@ -286,6 +286,11 @@ def test_booleans_complex_numbers_and_masked_values_are_not_positions():
         check_positions(np.ones((3, 2), bool), YAW)
     with pytest.raises(ValueError, match="orientations must be real numbers, got a complex128 array"):
         check_positions(XY, YAW + 1j)
+    # the same as lists, as a robot's code might build them
+    with pytest.raises(ValueError, match="positions must be real numbers, got a list of bools"):
+        check_positions(np.ones((3, 2), bool).tolist(), YAW)
+    with pytest.raises(ValueError, match="orientations must be real numbers, got a list of complex numbers"):
+        check_positions(XY, list(YAW + 1j))
     masked = np.ma.masked_array(XY, mask=[[0, 0], [0, 1], [0, 0]])
     with pytest.raises(ValueError, match="masked array with masked values"):
         check_positions(masked, YAW)
