@@ -518,7 +518,7 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
         raise ValueError(f"angle must be 'head' or 'body', got {angle!r}")
 
     rows = []
-    with open(fpath, encoding="utf-8", errors="replace") as fh:
+    with open(fpath, encoding="utf-8-sig", errors="replace") as fh:
         lines = [(n, ln.split()) for n, ln in enumerate(fh, 1) if ln.strip()]
     # Two angles per person (SALSA: head, body) or one (Cocktail Party): decide from the
     # widest line: tokens between consecutive ids.
@@ -553,7 +553,7 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
         rows.append((n, ts, ids, xy, yaw))
 
     groups_at = {}
-    with (open(gpath, encoding="utf-8", errors="replace") if gpath.is_file() else io.StringIO()) as fh:
+    with (open(gpath, encoding="utf-8-sig", errors="replace") if gpath.is_file() else io.StringIO()) as fh:
         for n, ln in enumerate(fh, 1):
             toks = ln.split()
             if not toks:

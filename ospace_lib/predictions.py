@@ -55,7 +55,7 @@ def read_predictions(path) -> dict:
         raise PredictionError(f"{path}: prediction file not found")
     out = {}
     try:
-        with open(path, encoding="utf-8") as fh:
+        with open(path, encoding="utf-8-sig") as fh:
             lines = list(enumerate(fh, 1))
     except UnicodeDecodeError as e:
         raise PredictionError(f"{path}: not a text file of JSON lines ({e})") from None

@@ -245,6 +245,13 @@ def test_dsutils_small_and_padding(tmp_path):
     assert ds[1].yaw[0] == pytest.approx(7.25 - 2 * np.pi)  # 7.25, not 7: a whole 7 would look like degrees
 
 
+def test_a_byte_order_mark_is_not_part_of_the_first_timestamp(tmp_path):
+    # Windows editors save UTF-8 with a BOM; it was read as part of '1.0' ("not a number")
+    d = _ds(tmp_path, "\ufeff1.0 ID_001 1 2 0.5 ID_002 2 2 3.5\n", "\ufeff1.0 < ID_001 ID_002 >\n")
+    ds = load_dataset(d)
+    assert ds[0].timestamp == 1.0 and ds[0].groups == ((1, 2),)
+
+
 @pytest.mark.parametrize("feats,groups,match", [
     ("1.0 ID_001 1 x 0.5\n", "1.0 < ID_001 >\n", r"features.txt: line 1: y 'x' is not a number"),
     ("1.0 ID_001 1 2 0.5\n2.0 ID_001 nan 2 0.5\n", "1.0 < ID_001 >\n", r"features.txt: line 2: non-finite"),
@@ -291,6 +298,9 @@ def test_long_integer_timestamps_stay_apart_and_score_back(tmp_path):
     assert [f.timestamp for f in ds] == [a, b] and [f.groups for f in ds] == [((1, 2),), ((1,),)]
     pred = write_predictions(tmp_path / "p.jsonl", ds.frames, [[(1, 2)], []])
     assert groups_for_frames(read_predictions(pred), ds.frames) == [[(1, 2)], []]
+    bom = tmp_path / "bom.jsonl"                 # the same file saved by an editor that adds a BOM
+    bom.write_bytes(b"\xef\xbb\xbf" + pred.read_bytes())
+    assert groups_for_frames(read_predictions(bom), ds.frames) == [[(1, 2)], []]
 
 
 def test_a_mat_file_in_metres_is_flagged(tmp_path):
