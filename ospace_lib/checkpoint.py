@@ -94,6 +94,8 @@ def _refuse(path, why):
 
 
 def _open(path: Path) -> zipfile.ZipFile:
+    if path.is_dir():
+        raise FileNotFoundError(f"{path}: is a folder; give the checkpoint file itself")
     if not path.is_file():
         raise FileNotFoundError(f"{path}: checkpoint not found")
     with open(path, "rb") as fh:

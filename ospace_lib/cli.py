@@ -340,6 +340,10 @@ def main(argv=None) -> int:
     except (CliError, DatasetError, FetchError, PredictionError, MobileNetWeightsError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except FileNotFoundError as e:
+        # the library's own (no errno) already names the file and says what is wrong with it
+        print(f"error: {e}" if e.errno is None else f"error: {type(e).__name__}: {e}", file=sys.stderr)
+        return 2
     except (OSError, ValueError) as e:
         print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
         return 2

@@ -155,6 +155,14 @@ def test_predict_with_a_pretrained_name_and_a_refused_checkpoint(tmp_path, cockt
                 ["track", "--method", "Affinity", "--data", "CocktailParty", "--out"]):
         assert main(cmd + [str(tmp_path / "x.jsonl")]) == 2
         assert "Affinity: no such checkpoint file, nor a pretrained name (affinity, anyroom)" in capsys.readouterr().err
+    # a folder for the checkpoint, a data file for the dataset's folder: each says what to give
+    for cmd in (["predict", "--method", "model", "--model", str(tmp_path), "--data", "CocktailParty", "--out"],
+                ["track", "--method", str(tmp_path), "--data", "CocktailParty", "--out"]):
+        assert main(cmd + [str(tmp_path / "x.jsonl")]) == 2
+        assert capsys.readouterr().err == f"error: {tmp_path}: is a folder; give the checkpoint file itself\n"
+    features = cocktail.path / "features.mat"
+    assert main(["predict", "--method", "gcff", "--data", str(features), "--out", str(tmp_path / "x.jsonl")]) == 2
+    assert capsys.readouterr().err == f"error: {features}: is a file; give the folder that holds it, {cocktail.path}\n"
     # a bad GCFF argument is the command's, not the recording's
     assert main(["predict", "--method", "gcff", "--data", "CocktailParty", "--stride", "-1",
                  "--out", str(tmp_path / "g.jsonl")]) == 2
