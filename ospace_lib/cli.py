@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
 
 __all__ = ["main"]
@@ -335,9 +336,17 @@ def main(argv=None) -> int:
     from .predictions import PredictionError
 
     args = build_parser().parse_args(_slices_joined(sys.argv[1:] if argv is None else argv))
+    with warnings.catch_warnings():
+        # a warning is one line, "warning: ...", not the library's source line that raised it
+        warnings.showwarning = lambda message, category, *_a, **_k: print(
+            f"warning: {message}", file=sys.stderr)
+        return _run(args, DatasetError, FetchError, PredictionError, MobileNetWeightsError)
+
+
+def _run(args, *mine) -> int:
     try:
         args.func(args)
-    except (CliError, DatasetError, FetchError, PredictionError, MobileNetWeightsError) as e:
+    except (CliError, *mine) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except FileNotFoundError as e:

@@ -662,6 +662,9 @@ def find_dataset(name_or_path) -> Path:
         cand = root / rel
         tried.append(str(cand))
         if _looks_like_dataset(cand):
+            if p.is_dir() and _looks_like_dataset(p) and p.resolve() != cand.resolve():
+                warnings.warn(f"{s!r} is the known dataset, read from {cand}; the folder ./{s} here is not read "
+                              f"(give ./{s} for it)", stacklevel=2)
             return cand
     from .fetch import SOURCES   # the names fetch can download (DANTE's Cocktail Party file too)
 

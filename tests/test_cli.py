@@ -51,6 +51,22 @@ def test_a_files_oddities_are_noted_once_after_a_command_that_succeeds(tmp_path,
     assert code == 2 and err.count("\n") == 1 and not err.startswith("note")      # an error stays one line
 
 
+def test_a_local_folder_named_like_a_known_dataset_is_not_read_without_a_word(tmp_path, load_named,
+                                                                              monkeypatch, capsys):
+    salsa = load_named("SALSA")
+    (tmp_path / "SALSA").mkdir()
+    (tmp_path / "SALSA" / "features.txt").write_text("1 ID_001 1 2 0.5\n")
+    (tmp_path / "SALSA" / "group_names.txt").write_text("1 < ID_001 >\n")
+    monkeypatch.chdir(tmp_path)
+    assert main(["score", "--data", "SALSA", "--pred", "none.jsonl"]) == 2
+    warning, error = capsys.readouterr().err.splitlines()
+    assert warning == (f"warning: 'SALSA' is the known dataset, read from {salsa.path}; the folder ./SALSA here "
+                       f"is not read (give ./SALSA for it)")
+    assert error == "error: none.jsonl: prediction file not found"
+    assert main(["score", "--data", "./SALSA", "--pred", "none.jsonl"]) == 2
+    assert capsys.readouterr().err == "error: none.jsonl: prediction file not found\n"
+
+
 def test_errors_are_one_line_and_nonzero(tmp_path, cocktail):
     code, out, err = run("score", "--data", "NoSuchData", "--pred", "x.jsonl")
     assert code == 2 and err.count("\n") == 1 and "NoSuchData" in err and "Traceback" not in err
