@@ -167,7 +167,8 @@ def _which(frame, what: str) -> str:
     """``what`` (a message about one frame) led by the frame's timestamp; a frame of a bare
     ``predict(xy, yaw)`` has none, and its caller names it (a tracker, by its timestamp)."""
     ts = getattr(frame, "timestamp", None)
-    return what if ts is None else f"the frame at timestamp {ts!r}: {what}"
+    lead = f"the frame at timestamp {ts!r}: "
+    return what if ts is None or what.startswith(lead) else lead + what
 
 
 def timestamp_value(ts) -> Decimal | None:

@@ -92,6 +92,12 @@ def test_numpys_pairwise_sum_is_reproduced(rng):
         a = np.where(rng.random((4, n)) < 0.4, 10 ** rng.uniform(0, 16, (4, n)), 0.0)
         r, p = np.nonzero(a)
         assert np.array_equal(G._pairwise_rows(r, p, a[r, p], 4, n), a.sum(axis=1)), n
+    # a crowd's long rows, most of them empty, sparse in the rest (as occluders are)
+    for n in (1000, 3001, 5000):
+        a = np.where(rng.random((40, n)) < 0.01, 10 ** rng.uniform(0, 16, (40, n)), 0.0)
+        a[rng.random(40) < 0.5] = 0.0
+        r, p = np.nonzero(a)
+        assert np.array_equal(G._pairwise_rows(r, p, a[r, p], 40, n), a.sum(axis=1)), n
 
 
 def test_the_reach_bound(rng):
@@ -156,6 +162,24 @@ def test_a_crowd_of_150_runs_and_splits(affinity):
     assert sum(tuple(g) in found for g in truth) >= 0.8 * len(truth)
     gc = GCFF(0.7, 3.0).predict(xy, yaw)
     assert gc.labels.shape == (150,) and len(gc.groups) >= 0.6 * len(truth)
+
+
+def test_a_neighbourhood_too_large_to_solve_is_refused_and_its_frame_named(affinity, monkeypatch):
+    """A dense crowd is one neighbourhood, one problem whose memory grows as its size
+    squared: past MAX_NEIGHBOURHOOD people it is refused, not run out of memory."""
+    from ospace_lib import Frame
+
+    xy, yaw, _ = synthetic_crowd(150, spacing=2.5, seed=0)
+    lab = GCFF(0.7, 3.0).partition(xy, yaw)               # under the limit: solved
+    biggest = max(np.bincount(neighbourhoods(xy, yaw, reach=G.REACH_FACTOR * np.sqrt(3.0), stride=0.7)))
+    monkeypatch.setattr(G, "MAX_NEIGHBOURHOOD", biggest - 1)
+    frame = Frame(timestamp=7, ids=np.arange(150), xy=xy, yaw=yaw)
+    for det in (GCFF(0.7, 3.0), affinity):
+        with pytest.raises(ValueError, match=rf"^the frame at timestamp 7: \d+ of the frame's 150 people stand in "
+                                             rf"one neighbourhood .* at most {biggest - 1}: give the frame in parts"):
+            det.predict_frames([frame])
+    monkeypatch.setattr(G, "MAX_NEIGHBOURHOOD", biggest)
+    assert np.array_equal(GCFF(0.7, 3.0).partition(xy, yaw), lab)
 
 
 def test_a_small_frame_is_scored_whole(affinity):

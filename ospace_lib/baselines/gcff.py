@@ -84,7 +84,7 @@ import warnings
 import numpy as np
 
 from .._compiled import speedups
-from ..validation import check_positions, frame_positions
+from ..validation import _which, check_positions, frame_positions
 from ..detection import Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 
@@ -116,6 +116,10 @@ REACH_FACTOR = 1.5
 #: one dense pass (:func:`_run_small`), without splitting or certifying (the same partitions: nothing is
 #: split); larger frames are split into neighbourhoods first.
 _SMALL_FRAME = 12
+#: Most people one neighbourhood may hold: it is solved as one problem, whose memory grows
+#: as its size squared (about 2 GB at 3,000 people standing together, 3 GB at 4,000). A
+#: larger one is refused with a message instead of running the machine out of memory.
+MAX_NEIGHBOURHOOD = 4000
 #: Problems larger than this look for the people near a label among its candidates (see :func:`_expand`).
 _SCAN_ALL = 24
 #: Their candidates are the people costing less than ``h`` plus a bound on the current
@@ -293,7 +297,16 @@ class GCFF(Detector):
         """Each frame's groups as tuples of ids (two or more people), as
         :func:`~ospace_lib.groups.labels_to_groups` orders them."""
         self._resolve_T(T)
-        return [labels_to_groups(f.ids, self.partition(*frame_positions(f), validate=False)) for f in as_frames(frames)]
+        out = []
+        for f in as_frames(frames):
+            try:
+                out.append(labels_to_groups(f.ids, self.partition(*frame_positions(f), validate=False)))
+            except ValueError as e:     # a crowd too large: which frame
+                msg = _which(f, str(e))
+                if msg == str(e):
+                    raise
+                raise type(e)(msg) from None
+        return out
 
     def predict_frame(self, xy, yaw, *, validate: bool = True) -> np.ndarray:
         """Deprecated name of :meth:`partition`."""
@@ -569,9 +582,19 @@ def _pairwise_rows(rows, pos, vals, n_rows, n):
     """Sums of rows of length ``n`` known only by their non-zero terms, added exactly as
     numpy's pairwise summation adds a whole row (``a.sum(axis=-1)`` of a C-contiguous
     array): term ``vals[t]`` sits in row ``rows[t]`` at position ``pos[t]``, sorted by
-    (row, position). So a row's sum does not depend on which zeros it was given."""
-    if len(rows) == 0:
-        return np.zeros(n_rows)
+    (row, position). So a row's sum does not depend on which zeros it was given.
+
+    Each step of the recursion works on the rows its terms fall in, not on all ``n_rows``:
+    in a crowd of thousands, a frame-wide vector at every step made the cost quadratic."""
+    out = np.zeros(n_rows)
+    if len(rows):
+        u, inv = np.unique(rows, return_inverse=True)
+        out[u] = _pairwise_present(inv, pos, vals, len(u), n)
+    return out
+
+
+def _pairwise_present(rows, pos, vals, n_rows, n):
+    """:func:`_pairwise_rows` for rows numbered 0 .. ``n_rows`` - 1 (some may have no term)."""
     if n < 8:  # numpy: one accumulator, in order
         return np.bincount(rows, weights=vals, minlength=n_rows).astype(float, copy=False)
     if n <= 128:  # numpy: 8 accumulators over the multiple of 8, then the rest in order
@@ -591,9 +614,20 @@ def _pairwise_rows(rows, pos, vals, n_rows, n):
     n2 = n // 2
     n2 -= n2 % 8  # numpy: halves, the first a multiple of 8
     left = pos < n2
-    right = ~left
-    return (_pairwise_rows(rows[left], pos[left], vals[left], n_rows, n2)
-            + _pairwise_rows(rows[right], pos[right] - n2, vals[right], n_rows, n - n2))
+    res = np.zeros(n_rows)
+    # the left half's sum, then the right half's added to it; a row with no term in one
+    # half adds an exact 0.0 there, so only the rows present in each half are summed
+    for half, shift, size, first in ((left, 0, n2, True), (~left, n2, n - n2, False)):
+        r = rows[half]
+        if len(r) == 0:
+            continue
+        u, inv = np.unique(r, return_inverse=True)
+        part = _pairwise_present(inv, pos[half] - shift, vals[half], len(u), size)
+        if first:
+            res[u] = part
+        else:
+            res[u] += part
+    return res
 
 
 def _flat_costs(PX, PY, QX, QY, CX, CY, e_row, e_person, e_set, h_e, n_frame):
@@ -877,6 +911,8 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
     solved = [{} for _ in range(S)]  # members.tobytes() -> (labels, history, held)
     while True:
         groups = [_members(c) for c in comps]
+        for s, g in enumerate(groups):
+            _check_neighbourhood(max(len(m) for m in g), P, *settings[s], reach_factor)
         todo = [(s, m, hs[s]) for s in range(S) for m in groups[s] if len(m) >= 2 and m.tobytes() not in solved[s]]
         if todo:
             run = _run_problems if speedups is None else _run_problems_c
@@ -903,6 +939,16 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
                                           + np.repeat(np.cumsum(ks) - ks, [len(m) for m in groups[s]]))
         out.append(lab)
     return out
+
+
+def _check_neighbourhood(n, P, stride, mdl, reach_factor) -> None:
+    """Refuse a neighbourhood of more than :data:`MAX_NEIGHBOURHOOD` people (a ValueError)."""
+    if n > MAX_NEIGHBOURHOOD:
+        raise ValueError(
+            f"{n} of the frame's {P} people stand in one neighbourhood (o-space proposals within "
+            f"{reach_factor * np.sqrt(mdl):.1f} m of one another at stride {stride} m, mdl {mdl} m²); GCFF solves "
+            f"it as one problem, whose memory grows as its size squared, so it takes at most "
+            f"{MAX_NEIGHBOURHOOD}: give the frame in parts (areas of the floor)")
 
 
 def _members(comp) -> list:
@@ -935,11 +981,14 @@ def _certify(s, comp, groups, solved, PX, PY, h):
         dy = PY[s][None, :] - cy[:, None]
         ci, pk = np.nonzero(dx * dx + dy * dy < r2)
     else:
+        # the label centres near each person's proposal, within that person's own radius: one
+        # radius for all, the largest held cost's, took in the whole crowd when anyone held much
         prop = np.column_stack([PX[s], PY[s]])
-        hits = cKDTree(prop).query_ball_point(np.column_stack([cx, cy]), np.sqrt(r2) + 1e-6, return_sorted=False)
+        radius = np.sqrt((h + held) * (1 + 1e-6)) + 1e-6
+        hits = cKDTree(np.column_stack([cx, cy])).query_ball_point(prop, radius, return_sorted=False)
         lens = np.fromiter((len(x) for x in hits), dtype=np.int64, count=len(hits))
-        ci = np.repeat(np.arange(len(hits)), lens)
-        pk = np.fromiter((k for x in hits for k in x), dtype=np.int64, count=int(lens.sum()))
+        pk = np.repeat(np.arange(len(hits)), lens)
+        ci = np.fromiter((c for x in hits for c in x), dtype=np.int64, count=int(lens.sum()))
     other = comp[pk] != cc[ci]
     ci, pk = ci[other], pk[other]
     dx = PX[s, pk] - cx[ci]
