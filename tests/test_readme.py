@@ -151,6 +151,7 @@ def glance_rows() -> dict:
     folds_met = any(all(a >= t for a, t in zip(nums(x), (FOLD_TARGET["T=2/3"], FOLD_TARGET["T=1"])))
                     for x in (one_detection("beyond-affinity"), folds("beyond-affinity", "cv5-dante", DS)))
     dante_met = all(abs(a - t) <= 0.03 for a, t in zip(nums(folds("dante", "cv5-dante", DS)), DANTE_MEAN))
+    dante_their_way = all(abs(a - t) <= 0.03 for a, t in zip(nums(one_detection("dante")), DANTE_MEAN))
     return {
         "test frames": f"| the pair detector on the paper's test frames: at least GCFF ({part('gcff')}) | {test} | "
                        + ("met |" if R.f1("beyond-affinity", "T=2/3") >= R.f1("gcff", "T=2/3")
@@ -158,10 +159,13 @@ def glance_rows() -> dict:
         "five folds": f"| five folds, mean: at least {FOLD_TARGET['T=2/3']:.2f} / {FOLD_TARGET['T=1']:.2f}, above "
                       f"DANTE's authors' {authors} (their protocol and file) | {one_detection('beyond-affinity')} "
                       f"with one detection per fold, as they score (a cut per T: "
-                      f"{folds('beyond-affinity', 'cv5-dante', DS)}) | " + ("met |" if folds_met else "**not met** |"),
+                      f"{folds('beyond-affinity', 'cv5-dante', DS)}; our protocol on the `.mat` file: "
+                      f"{folds('beyond-affinity')}) | " + ("met |" if folds_met else "**not met** |"),
         "DANTE": f"| our DANTE within 0.03 of its authors' {authors} (their protocol and file) "
-                 f"| {folds('dante', 'cv5-dante', DS)} with a cut per T (one detection per fold: "
-                 f"{one_detection('dante')}) | " + ("met with a cut per T |" if dante_met else "**not met** |"),
+                 f"| {folds('dante', 'cv5-dante', DS)} with a cut per T (one detection per fold, as they score: "
+                 f"{one_detection('dante')}, {DANTE_MEAN[0] - nums(one_detection('dante'))[0]:.3f} below at T=2/3) | "
+                 + (("met with a cut per T; just outside scored their way |" if not dante_their_way
+                     else "met, with a cut per T and scored their way |") if dante_met else "**not met** |"),
         "new room": f"| a new room, zero-shot, mean of the four datasets left out: at least GCFF with one fixed "
                     f"setting ({lodo_gcff}) | {lodo('beyond-newroom-zeroshot')} | "
                     + ("met |" if all(a >= b for a, b in zip(nums(lodo("beyond-newroom-zeroshot")), nums(lodo_gcff)))
