@@ -27,11 +27,9 @@ def _load(name, angle="head", annotated_only=True):
 
 def _print_notes(ds) -> None:
     """One line on stderr, after a command that succeeded, when the dataset's files have
-    oddities that were kept or dropped as published (``Dataset.notes``): the first of them
-    and how many there are."""
-    if ds.notes:
-        more = f" (and {len(ds.notes) - 1} more notes: Dataset.notes lists them)" if len(ds.notes) > 1 else ""
-        print(f"note: {ds.notes[0]}{more}", file=sys.stderr)
+    oddities that were kept or dropped as published (:meth:`Dataset.notes_line`)."""
+    if ds.notes_line():
+        print(ds.notes_line(), file=sys.stderr)
 
 
 def cmd_fetch(args):

@@ -189,6 +189,14 @@ class Dataset:
     units: str = "m"
     notes: list = field(default_factory=list)
 
+    def notes_line(self) -> str | None:
+        """The first of :attr:`notes` and how many there are, in one line (None without
+        notes): what the command line prints after a command that read this dataset."""
+        if not self.notes:
+            return None
+        more = f" (and {len(self.notes) - 1} more notes: Dataset.notes lists them)" if len(self.notes) > 1 else ""
+        return f"note: {self.notes[0]}{more}"
+
     def __len__(self):
         return len(self.frames)
 

@@ -596,3 +596,5 @@ def cmd_track(args) -> None:
                 raise DatasetError(f"{ds.path or ds.name}: {e}") from None
             fh.write(json.dumps(rec) + "\n")
     print(f"wrote {len(ds.frames)} frames to {out}", file=sys.stderr)
+    if ds.notes_line():
+        print(ds.notes_line(), file=sys.stderr)

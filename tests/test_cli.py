@@ -38,7 +38,7 @@ def test_score_a_slice_and_explicit_parameters(tmp_path, cocktail, capsys):
     assert res["T=2/3"]["f1"] == pytest.approx(0.968, abs=0.001) and res["T=1"]["f1"] == pytest.approx(0.781, abs=0.001)
 
 
-def test_a_files_oddities_are_noted_once_after_a_command_that_succeeds(tmp_path, load_named):
+def test_a_files_oddities_are_noted_once_after_a_command_that_succeeds(tmp_path, load_named, capsys):
     # SALSA's group_names.txt repeats three members of larger groups as singletons (dropped),
     # Cocktail Party's groundtruth.mat names members with no features (kept): a user hears of it
     salsa = load_named("SALSA")
@@ -47,6 +47,8 @@ def test_a_files_oddities_are_noted_once_after_a_command_that_succeeds(tmp_path,
     code, _, err = run("predict", "--method", "gcff", "--data", "SALSA", "--out", str(out), "--stride", "0.7", "--mdl", "3")
     notes = [l for l in err.splitlines() if l.startswith("note: ")]
     assert code == 0 and notes == [f"note: {salsa.notes[0]} (and 2 more notes: Dataset.notes lists them)"]
+    assert main(["track", "--method", "affinity", "--data", "SALSA", "--out", str(tmp_path / "t.jsonl")]) == 0
+    assert capsys.readouterr().err.splitlines()[-1] == salsa.notes_line()
     code, _, err = run("score", "--data", "CocktailParty", "--pred", str(tmp_path / "none.jsonl"))
     assert code == 2 and err.count("\n") == 1 and not err.startswith("note")      # an error stays one line
 
