@@ -614,11 +614,11 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
         elif annotated_only:
             continue
         units.add(f"line {n}", xy, yaw)
-        frames.append((float(ts), Frame(timestamp=_num(ts), ids=ids, xy=xy, yaw=yaw, groups=groups,
+        frames.append((Decimal(ts), Frame(timestamp=_num(ts), ids=ids, xy=xy, yaw=yaw, groups=groups,
                                         check_units=False)))
     _check_some_frames(frames, fpath, gpath, len(rows), annotated_only)
     units.warn()
-    frames.sort(key=lambda p: p[0])  # time order (SALSA's file ends with an out-of-order line)
+    frames.sort(key=lambda p: p[0])  # time order (SALSA's file ends with an out-of-order line), exact
     frames = [f for _, f in frames]
     return Dataset(name=name, frames=frames, extent=_extent_from_data(frames), extent_source="data",
                    path=folder, units="m", notes=notes)

@@ -298,6 +298,10 @@ def test_long_integer_timestamps_stay_apart_and_score_back(tmp_path):
     assert [f.timestamp for f in ds] == [a, b] and [f.groups for f in ds] == [((1, 2),), ((1,),)]
     pred = write_predictions(tmp_path / "p.jsonl", ds.frames, [[(1, 2)], []])
     assert groups_for_frames(read_predictions(pred), ds.frames) == [[(1, 2)], []]
+    (tmp_path / "late").mkdir()
+    d2 = _ds(tmp_path / "late", f"{b} ID_001 1 2 0.5\n{a} ID_001 1 2 0.5 ID_002 2 2 3.5\n",   # lines out of order
+             f"{a} < ID_001 ID_002 >\n{b} < ID_001 >\n")
+    assert [f.timestamp for f in load_dataset(d2)] == [a, b]                           # in time order, exactly
     bom = tmp_path / "bom.jsonl"                 # the same file saved by an editor that adds a BOM
     bom.write_bytes(b"\xef\xbb\xbf" + pred.read_bytes())
     assert groups_for_frames(read_predictions(bom), ds.frames) == [[(1, 2)], []]
