@@ -658,7 +658,7 @@ def find_dataset(name_or_path) -> Path:
     p = Path(s).expanduser()
     if p.is_dir() and (s not in KNOWN_DATASETS or p.is_absolute()):
         return p
-    if p.is_file():
+    if p.is_file() and (s not in KNOWN_DATASETS or p.is_absolute()):
         hint = f"give the folder that holds it, {p.parent}" if _looks_like_dataset(p.parent) else \
             "give the dataset's folder (features.mat or features.txt and its annotations)"
         raise DatasetError(f"{p}: is a file; {hint}")
