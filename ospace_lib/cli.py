@@ -105,13 +105,13 @@ def cmd_predict(args):
 
             if not isinstance(det, DanteDetector):
                 raise CliError(f"{args.model}: --method dante needs a DANTE checkpoint (train --method dante); "
-                               f"this is a {type(det).__name__} (use --method model for any detector)")
+                               f"this one is a {type(det).__name__} (use --method model for any detector)")
         if args.tuned_for:
             det.T = args.tuned_for
         if adapt is not None or args.calibrate:
             if not hasattr(det, "adapt"):
                 raise CliError(f"{args.model}: only the pair detector (affinity) adapts to a room; "
-                               f"this is a {type(det).__name__}")
+                               f"this one is a {type(det).__name__}")
             if adapt is not None and args.calibrate:
                 raise CliError("give --adapt-frames (labelled frames) or --calibrate (unlabelled), not both")
             det = det.adapt(adapt) if adapt is not None else det.calibrate(ds.frames)
@@ -142,9 +142,14 @@ def _named(ds, detect):
 
 
 def cmd_score(args):
+    from .datasets import NoAnnotationsError
     from .predictions import parse_frames, score_prediction_file
 
-    ds = _load(args.data, args.angle)
+    try:
+        ds = _load(args.data, args.angle)
+    except NoAnnotationsError as e:
+        raise CliError(f"{e.no_groups}: score compares predictions with annotated groups, so it needs them "
+                       "(group_names.txt beside features.txt, or groundtruth.mat beside features.mat)") from None
     try:
         sl = parse_frames(args.frames)
     except ValueError as e:
@@ -171,7 +176,10 @@ def cmd_train(args):
         raise CliError("training on several rooms at once is not supported yet: give one --data")
     _writable(args.out)
     ds = _load(args.data[0])
-    parts = split_parts(len(ds), args.split)
+    try:
+        parts = split_parts(len(ds), args.split)
+    except ValueError as e:           # the command's --split, not the recording
+        raise CliError(f"--split {args.split}: {e}") from None
     train = part_frames(ds, parts["train"])
     val = part_frames(ds, parts["val"])
     if args.method == "dante":
@@ -226,7 +234,7 @@ def cmd_pretrain(args):
 def cmd_reproduce(args):
     from .experiments.reproduce import reproduce
 
-    reproduce(out=Path(args.out), quick=args.quick, beyond=not args.paper_only)
+    reproduce(out=Path(args.out), quick=args.quick, beyond=not args.paper_only, dante=not args.paper_only)
 
 
 def _at_least_one(text: str) -> int:
@@ -283,7 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
     t = sub.add_parser("train", help="train the paper's o-space heatmap model, or DANTE")
     t.add_argument("--method", choices=["paper", "dante"], default="paper",
                    help="paper: the o-space heatmap network (default); dante: the DANTE pair network")
-    t.add_argument("--data", action="append", required=True, help="dataset name or folder (repeatable)")
+    t.add_argument("--data", action="append", required=True, help="dataset name or folder (one)")
     t.add_argument("--split", default="seq80", help="seq80 (the paper's 80/10/10), cv5-fold<k> (ours) or "
                                                    "cv5-dante-fold<k> (DANTE's: validation around the test block)")
     t.add_argument("--out", required=True, help="checkpoint file to write")
@@ -306,7 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "package is never written into, and they go to OUT/pretrained/.")
     r.add_argument("--out", default="reports/")
     r.add_argument("--quick", action="store_true", help="short schedules (for smoke tests)")
-    r.add_argument("--paper-only", action="store_true", help="skip the beyond-the-paper experiments")
+    r.add_argument("--paper-only", action="store_true", help="skip everything beyond the paper (the pair detector, the new rooms, robustness and DANTE)")
     r.set_defaults(func=cmd_reproduce)
 
     from .tracking import add_parser as add_track_parser  # track: groups over time, ids and events

@@ -32,6 +32,7 @@ from .validation import (MAX_POSITION, UNIT_FIXES, UnitsWarning, _stacklevel_out
 
 __all__ = [
     "DatasetError",
+    "NoAnnotationsError",
     "Frame",
     "check_positions",
     "check_ids",
@@ -60,6 +61,17 @@ KNOWN_DATASETS = {
 
 class DatasetError(ValueError):
     """A dataset file is missing, malformed or inconsistent (the message says where)."""
+
+
+class NoAnnotationsError(DatasetError):
+    """A recording without annotated groups, asked for its annotated frames.
+
+    ``no_groups`` is the problem alone (which file, which frames), for a caller whose own
+    advice differs from loading with ``annotated_only=False`` (scoring needs the groups)."""
+
+    def __init__(self, message, no_groups):
+        super().__init__(message)
+        self.no_groups = no_groups
 
 
 @dataclass(frozen=True, eq=False)
@@ -328,9 +340,9 @@ def _need_annotations(gpath: Path, fpath: Path, annotated_only: bool):
     """A folder without its ground-truth file is a recording without annotations: it
     loads only with ``annotated_only=False``; otherwise an error that says so."""
     if annotated_only and not gpath.is_file():
-        raise DatasetError(f"{gpath}: file not found: without it the frames of {fpath.name} have no annotated "
-                           "groups; load them with annotated_only=False (command line: predict --all-frames, "
-                           "or track without --annotated-only)")
+        what = f"{gpath}: file not found: without it the frames of {fpath.name} have no annotated groups"
+        raise NoAnnotationsError(f"{what}; load them with annotated_only=False (command line: predict "
+                                 "--all-frames, or track without --annotated-only)", what)
 
 
 def _check_some_frames(frames, fpath: Path, gpath: Path, n_read: int, annotated_only: bool):
@@ -341,9 +353,9 @@ def _check_some_frames(frames, fpath: Path, gpath: Path, n_read: int, annotated_
     if not n_read:
         raise DatasetError(f"{fpath}: no frames in the file")
     if annotated_only:
-        raise DatasetError(f"{gpath}: none of the {n_read} frames of {fpath.name} is annotated; load them with "
-                           "annotated_only=False (command line: predict --all-frames, or track without "
-                           "--annotated-only)")
+        what = f"{gpath}: none of the {n_read} frames of {fpath.name} is annotated"
+        raise NoAnnotationsError(f"{what}; load them with annotated_only=False (command line: predict "
+                                 "--all-frames, or track without --annotated-only)", what)
 
 
 def _extent_from_data(frames, cell=0.5, margin=0.5):
@@ -674,6 +686,8 @@ def find_dataset(name_or_path) -> Path:
                 warnings.warn(f"{s!r} is the known dataset, read from {cand}; the folder ./{s} here is not read "
                               f"(give ./{s} for it)", stacklevel=2)
             return cand
+    if s.endswith(("/", "\\")) or s.startswith(("./", "../", "~")):     # meant as a folder, not a name
+        raise DatasetError(f"{s}: no such dataset folder (from {Path.cwd()})")
     from .fetch import SOURCES   # the names fetch can download (DANTE's Cocktail Party file too)
 
     where = "set OSPACE_DATA to the folder that holds gcff/ and dsutils/, or give the dataset's folder"

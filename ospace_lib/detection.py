@@ -18,6 +18,7 @@ Bad input raises the same :class:`ValueError` from every detector
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -250,24 +251,30 @@ def as_frames(frames) -> list:
     """The frames of a Dataset, or of a sequence, as :class:`~ospace_lib.Frame` objects.
 
     Anything else with ``ids``, ``xy`` and ``yaw`` (``timestamp`` and ``groups`` if it has
-    them), a robot's own record of a frame say, becomes a Frame, and so is checked as a
-    Frame is: a ValueError names its timestamp when the positions are not finite or the
-    ids do not match them.
+    them), as attributes or as a mapping's keys, a robot's own record of a frame say,
+    becomes a Frame, and so is checked as a Frame is: a ValueError names its timestamp when
+    the positions are not finite or the ids do not match them.
     """
     from .datasets import Frame
 
-    if hasattr(frames, "xy") and hasattr(frames, "yaw"):    # a Frame, or a record of one
+    if (hasattr(frames, "xy") and hasattr(frames, "yaw")) or (isinstance(frames, Mapping) and "xy" in frames):
         raise ValueError("this takes a sequence of frames (a Dataset or a list of them), got one frame: "
                          "give [frame], or predict(frame.xy, frame.yaw) for its Detection")
     if hasattr(frames, "frames"):
         frames = frames.frames
     out = []
     for k, f in enumerate(frames):
-        if not isinstance(f, Frame):
-            for attr in ("ids", "xy", "yaw"):
-                if not hasattr(f, attr):
-                    raise ValueError(f"frames[{k}] must have ids, xy and yaw; got {type(f).__name__} without {attr!r}")
-            f = Frame(timestamp=getattr(f, "timestamp", None), ids=f.ids, xy=f.xy, yaw=f.yaw,
-                      groups=getattr(f, "groups", None))
-        out.append(f)
+        if isinstance(f, Mapping):        # a record as a dict (say, read from JSON): its keys
+            get = f.get
+            missing = [key for key in ("ids", "xy", "yaw") if key not in f]
+        elif not isinstance(f, Frame):
+            get = lambda key, default=None, f=f: getattr(f, key, default)    # noqa: E731
+            missing = [attr for attr in ("ids", "xy", "yaw") if not hasattr(f, attr)]
+        else:
+            out.append(f)
+            continue
+        if missing:
+            raise ValueError(f"frames[{k}] must have ids, xy and yaw; got {type(f).__name__} without {missing[0]!r}")
+        out.append(Frame(timestamp=get("timestamp"), ids=get("ids"), xy=get("xy"), yaw=get("yaw"),
+                         groups=get("groups")))
     return out

@@ -81,9 +81,13 @@ def read_predictions(path) -> dict:
 
 def _check_groups(gs, where) -> list:
     """A record's ``groups`` as tuples of int ids: a list of lists of whole numbers, each
-    person in one group at most (as the annotations are)."""
+    person in one group at most (as the annotations are). A group may also be the
+    tracker's ``{"id": ..., "members": [...]}`` (``track``'s lines), so its output scores too."""
+    if isinstance(gs, list):
+        gs = [g["members"] if isinstance(g, dict) and "members" in g else g for g in gs]
     if not isinstance(gs, list) or not all(isinstance(g, list) for g in gs):
-        raise PredictionError(f"{where}: groups must be a list of lists of person ids, got {gs!r}")
+        raise PredictionError(f"{where}: groups must be a list of lists of person ids (or of the tracker's "
+                              f"{{\"id\": ..., \"members\": [...]}}), got {gs!r}")
     for g in gs:
         for m in g:
             if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m != int(m):

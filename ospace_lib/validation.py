@@ -49,7 +49,7 @@ DEG_FRACTIONAL_SUSPECT = 45.0
 #: The problem and its fix, by the key :func:`units_problems` reports it under.
 UNIT_FIXES = {
     "centimetres": "positions look like centimetres: divide by 100",
-    "degrees": "orientations look like degrees: use numpy.radians",
+    "degrees": "orientations look like degrees: convert them to radians, e.g. with numpy.radians",
 }
 
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep

@@ -69,6 +69,26 @@ def test_a_local_folder_named_like_a_known_dataset_is_not_read_without_a_word(tm
     assert capsys.readouterr().err == "error: none.jsonl: prediction file not found\n"
 
 
+def test_the_trackers_output_scores_as_a_prediction_file(tmp_path, cocktail, capsys):
+    out = tmp_path / "track.jsonl"
+    assert main(["track", "--method", "gcff", "--data", "CocktailParty", "--annotated-only", "--out", str(out)]) == 0
+    first = json.loads(out.read_text().splitlines()[0])
+    assert first["groups"] and set(first["groups"][0]) == {"id", "members"}     # the tracker's own form
+    capsys.readouterr()
+    assert main(["score", "--data", "CocktailParty", "--pred", str(out), "--compact"]) == 0
+    res = json.loads(capsys.readouterr().out)     # no memory, no votes: GCFF's own groups, frame by frame
+    assert res["T=2/3"]["f1"] == pytest.approx(0.848, abs=0.001) and res["T=1"]["f1"] == pytest.approx(0.640, abs=0.001)
+
+
+def test_scoring_a_recording_without_annotations_says_what_score_needs(tmp_path):
+    (tmp_path / "features.txt").write_text("1 ID_001 1 2 0.5 ID_002 2 2 3.5\n")
+    code, _, err = run("score", "--data", str(tmp_path), "--pred", str(tmp_path / "p.jsonl"))
+    assert code == 2 and err.count("\n") == 1
+    assert err == (f"error: {tmp_path / 'group_names.txt'}: file not found: without it the frames of features.txt "
+                   "have no annotated groups: score compares predictions with annotated groups, so it needs them "
+                   "(group_names.txt beside features.txt, or groundtruth.mat beside features.mat)\n")
+
+
 def test_errors_are_one_line_and_nonzero(tmp_path, cocktail):
     code, out, err = run("score", "--data", "NoSuchData", "--pred", "x.jsonl")
     assert code == 2 and err.count("\n") == 1 and "NoSuchData" in err and "Traceback" not in err
@@ -302,3 +322,14 @@ def test_options_that_cannot_work_are_refused_before_the_run(tmp_path, capsys, s
     assert "GCFF has one setting for both" in capsys.readouterr().err
     assert main(["track", "--memory", "-1"] + data + ["--out", out]) == 2
     assert "error: --memory must be an integer >= 0, got -1" in capsys.readouterr().err
+
+
+def test_paper_only_skips_everything_beyond_the_paper_dante_too(monkeypatch, tmp_path):
+    import ospace_lib.experiments.reproduce as R
+
+    seen = []
+    monkeypatch.setattr(R, "reproduce", lambda **kw: seen.append(kw))
+    assert main(["reproduce", "--quick", "--paper-only", "--out", str(tmp_path)]) == 0
+    assert seen == [dict(out=tmp_path, quick=True, beyond=False, dante=False)]
+    assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 0
+    assert seen[1] == dict(out=tmp_path, quick=True, beyond=True, dante=True)

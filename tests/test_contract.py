@@ -6,6 +6,8 @@ moving and turning the floor (for the detectors that claim it), the same errors 
 input, and a checkpoint that loads back to the same groups.
 """
 
+import json
+
 import numpy as np
 import pytest
 
@@ -94,6 +96,12 @@ def test_predict_frames_takes_a_robots_own_records(named, cocktail):
     records = [types.SimpleNamespace(timestamp=f.timestamp, ids=f.ids.tolist(), xy=f.xy.tolist(), yaw=f.yaw.tolist())
                for f in frames]
     assert det.predict_frames(records) == det.predict_frames(frames)
+    dicts = [json.loads(json.dumps(vars(r))) for r in records]         # the same records read from JSON
+    assert det.predict_frames(dicts) == det.predict_frames(frames)
+    with pytest.raises(ValueError, match=r"frames\[0\] must have ids, xy and yaw; got dict without 'yaw'"):
+        det.predict_frames([{"ids": [1], "xy": [[0.0, 0.0]]}])
+    with pytest.raises(ValueError, match=r"got one frame: give \[frame\]"):
+        det.predict_frames(dicts[0])
     nan = types.SimpleNamespace(timestamp=8, ids=[1, 2, 3], xy=[[1.0, 1.0], [2.2, np.nan], [0.0, 0.0]], yaw=[0, 3, 1])
     with pytest.raises(ValueError, match=r"frame 8: positions and orientations must be finite"):
         det.predict_frames([nan])

@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pytest
 import scipy.io as sio
@@ -101,6 +103,9 @@ def test_find_dataset_errors(tmp_path, monkeypatch):
         find_dataset("NoSuchDataset")
     with pytest.raises(DatasetError, match="no such dataset folder"):
         find_dataset(tmp_path / "absent")
+    for folder in ("my_room/", "./my_room", "../my_room"):       # written as a folder: not a name to look up
+        with pytest.raises(DatasetError, match=rf"^{re.escape(folder)}: no such dataset folder \(from "):
+            find_dataset(folder)
 
 
 def test_a_missing_dataset_skips_locally_and_fails_under_ci(tmp_path, monkeypatch):

@@ -15,7 +15,7 @@ from conftest import detect_groups, gcff_labels, pretrained_detector, require_da
 from synthetic import write_dsutils, write_gcff
 
 CM = "positions look like centimetres: divide by 100"
-DEG = "orientations look like degrees: use numpy.radians"
+DEG = "orientations look like degrees: convert them to radians, e.g. with numpy.radians"
 
 # a facing pair and a third person, in metres and radians
 XY = np.array([[1.0, 1.0], [2.4, 1.0], [1.7, 2.2]])
