@@ -21,7 +21,7 @@ export PYTHONHASHSEED := 0
 export MPLBACKEND := Agg
 export OMP_NUM_THREADS ?= 2
 
-.PHONY: env lock reproduce test test-lib test-notebooks chromium lab student book bench clean
+.PHONY: env lock reproduce test test-lib test-notebooks chromium lab lab-student student book bench clean
 
 env: $(STAMP)
 
@@ -84,6 +84,10 @@ lab: $(STAMP)
 # the student release: every solution replaced by nbgrader's stub, outputs cleared (student/, git-ignored)
 student: $(STAMP)
 	$(PY) -m ospace_lib.course notebooks student
+
+# JupyterLab on the student release, to do the exercises (make lab opens the teacher's notebooks)
+lab-student: student
+	$(VENV)/bin/jupyter lab $$([ "$$(id -u)" = 0 ] && echo --allow-root) student/
 
 # the course site from the notebooks' stored outputs (nothing is run): build/book/html/index.html
 book: $(STAMP)

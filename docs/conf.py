@@ -19,3 +19,4 @@ html_theme_options = {"page_width": "1180px", "sidebar_width": "250px", "fixed_s
 html_title = "ospace course"
 html_static_path = []
 suppress_warnings = ["myst.header", "mystnb.unknown_mime_type"]
+html_use_index = False    # no index entries are written: an empty "Index" page would only mislead

@@ -147,7 +147,7 @@ def exercises(nb, name: str = "notebook") -> list[Exercise]:
 
 def release_notebook(nb: dict, name: str = "notebook") -> dict:
     """The student version of one notebook (a new dict): stubs for solutions, hidden tests
-    removed, every output and execution count cleared."""
+    removed, every output, execution count and the teacher's run times cleared."""
     exercises(nb, name)  # refuse malformed exercises before writing anything
     nb = copy.deepcopy(nb)
     for k, c in enumerate(nb["cells"]):
@@ -158,6 +158,7 @@ def release_notebook(nb: dict, name: str = "notebook") -> dict:
             c["source"] = stub_source(src, f"{name} cell {k}")
         c["outputs"] = []
         c["execution_count"] = None
+        c.get("metadata", {}).pop("execution", None)    # when the teacher's kernel ran it
     return nb
 
 

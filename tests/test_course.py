@@ -154,7 +154,9 @@ def test_make_student_writes_a_release_without_solutions(tmp_path):
         src = _nb(p.stem)
         assert len(nb["cells"]) == len(src["cells"])
         for c, s in zip(nb["cells"], src["cells"]):
-            assert c["cell_type"] == s["cell_type"] and c["metadata"] == s["metadata"]
+            # the same metadata (nbgrader's ids and points), but not when the teacher's kernel ran it
+            assert c["cell_type"] == s["cell_type"] and "execution" not in c["metadata"]
+            assert c["metadata"] == {k: v for k, v in s["metadata"].items() if k != "execution"}
             if c["cell_type"] == "code":
                 assert c["outputs"] == [] and c["execution_count"] is None, p.name
                 if BEGIN not in "".join(s["source"]):
