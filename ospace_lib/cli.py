@@ -105,13 +105,13 @@ def cmd_predict(args):
 
             if not isinstance(det, DanteDetector):
                 raise CliError(f"{args.model}: --method dante needs a DANTE checkpoint (train --method dante); "
-                               f"this one is a {type(det).__name__} (use --method model for any detector)")
+                               f"its class is {type(det).__name__} (use --method model for any detector)")
         if args.tuned_for:
             det.T = args.tuned_for
         if adapt is not None or args.calibrate:
             if not hasattr(det, "adapt"):
                 raise CliError(f"{args.model}: only the pair detector (affinity) adapts to a room; "
-                               f"this one is a {type(det).__name__}")
+                               f"its class is {type(det).__name__}")
             if adapt is not None and args.calibrate:
                 raise CliError("give --adapt-frames (labelled frames) or --calibrate (unlabelled), not both")
             det = det.adapt(adapt) if adapt is not None else det.calibrate(ds.frames)

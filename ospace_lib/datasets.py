@@ -756,8 +756,18 @@ def seq_split(n: int, fractions=(0.8, 0.1, 0.1)) -> dict[str, slice]:
     """
     if n < 3:
         raise ValueError(f"need at least 3 frames to split, got {n}")
-    a = int(round(fractions[0] * n))
-    b = int(round((fractions[0] + fractions[1]) * n))
+    try:
+        fr = [float(x) for x in fractions]
+    except (TypeError, ValueError):
+        fr = []
+    if len(fr) != 3 or not all(0 < x <= 1 for x in fr) or abs(sum(fr) - 1) > 1e-9:
+        raise ValueError(f"fractions must be three numbers in (0, 1] for train, val and test that sum to 1, "
+                         f"got {fractions!r}")
+    a = int(round(fr[0] * n))
+    b = int(round((fr[0] + fr[1]) * n))
+    if not 0 < a < b < n:
+        raise ValueError(f"fractions {fractions!r} of {n} frames leave a part empty: train {a}, val {b - a}, "
+                         f"test {n - b} frames")
     return {"train": slice(0, a), "val": slice(a, b), "test": slice(b, n)}
 
 

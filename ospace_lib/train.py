@@ -206,6 +206,15 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
         The overhead map of the room (row 0 at the smallest y). None, or
         ``config.use_room=False``: no room features.
     """
+    from .detection import as_frames
+    from .validation import check_annotated
+
+    train_frames = check_annotated(as_frames(train_frames), "cannot train on it")
+    val_frames = check_annotated(as_frames(val_frames), "the validation frames choose the epoch and the decoding")
+    if not train_frames:
+        raise ValueError("no training frames")
+    if not val_frames:
+        raise ValueError("no validation frames: they choose the epoch and tune the decoding")
     cfg = config or TrainConfig()
     set_seed(cfg.seed)
     t0 = time.time()

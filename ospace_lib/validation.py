@@ -25,7 +25,7 @@ import numpy as np
 
 __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
            "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "DEG_FRACTIONAL_SHARE", "DEG_FRACTIONAL_SUSPECT", "check_extent", "check_points", "check_positive",
-           "check_image_size", "timestamp_value", "check_output_path"]
+           "check_image_size", "timestamp_value", "check_output_path", "check_annotated"]
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
 #: distance to their nearest neighbour) is above this many metres look like centimetres.
@@ -169,6 +169,17 @@ def _which(frame, what: str) -> str:
     ts = getattr(frame, "timestamp", None)
     lead = f"the frame at timestamp {ts!r}: "
     return what if ts is None or what.startswith(lead) else lead + what
+
+
+def check_annotated(frames, what: str) -> list:
+    """``frames`` as a list, each one annotated (its ``groups`` known), else a ValueError
+    that names the first frame without and says ``what`` needed them: a frame without
+    annotations scored as "no groups" would make a cut that predicts nothing look perfect."""
+    frames = list(frames)
+    for f in frames:
+        if getattr(f, "groups", None) is None:
+            raise ValueError(f"frame {getattr(f, 'timestamp', None)!r} has no annotated groups: {what}")
+    return frames
 
 
 def timestamp_value(ts) -> Decimal | None:

@@ -215,3 +215,28 @@ def test_groups_from_affinity_recovers_predict(load_named):
         det.groups_from_affinity(np.ones((2, 3)))
     with pytest.raises(ValueError, match="NaN"):
         det.groups_from_affinity(np.full((2, 2), np.nan))
+
+
+def test_the_cut_is_never_tuned_on_frames_without_annotations(cocktail):
+    """Unannotated frames scored as "no groups" made a cut that finds nothing look perfect
+    (F1 1.0), and the detector then found no group anywhere."""
+    from ospace_lib.baselines.dante import DanteDetector
+    from ospace_lib.train import fit
+
+    train, val = cocktail.frames[:40], cocktail.frames[40:50]
+    bare = [f.replace(groups=None) for f in val]
+    det = AffinityDetector(max_iter=5, seed=0).fit(train, val)
+    with pytest.raises(ValueError, match=rf"frame {bare[0].timestamp!r} has no annotated groups: the cut is tuned"):
+        AffinityDetector(max_iter=5, seed=0).fit(train, bare)
+    with pytest.raises(ValueError, match="has no annotated groups: the cut is tuned on labelled frames"):
+        det.tune(bare)
+    with pytest.raises(ValueError, match="has no annotated groups: the cut is tuned on labelled frames"):
+        DanteDetector(max_epochs=1).tune(bare)
+    with pytest.raises(ValueError, match="has no annotated groups: the validation frames choose the epoch"):
+        fit(train, bare, cocktail.extent)
+    with pytest.raises(ValueError, match="no validation frames: they choose the epoch"):
+        fit(train, [], cocktail.extent)
+    # a refit forgets the cuts it had: without validation frames they are 0.5 again, as documented
+    det.thresholds_ = {"2/3": 0.2, "1": 0.8}
+    assert det.fit(train).thresholds_ == {"2/3": 0.5, "1": 0.5}
+    assert det.fit(train, None).thresholds_ == {"2/3": 0.5, "1": 0.5}

@@ -456,3 +456,17 @@ def test_bad_gcff_settings_fractional_ids_and_odd_numbers_are_refused(tmp_path):
         t = _ds(tmp_path / f"odd{k}", f"1 ID_1 {tok} 1.0 0.0 ID_2 2.0 1.0 3.1\n", "1 < ID_1 ID_2 >\n")
         with pytest.raises(DatasetError, match=r"features.txt: line 1: x .* is not a number"):
             load_dataset(t)
+
+
+@pytest.mark.parametrize("fractions,match", [
+    ((-0.1, 0.5, 0.6), "three numbers in"),       # a negative share overlapped train with test
+    ((60, 10, 30), "three numbers in"),           # percentages: train took every frame
+    ((0.6, 0.4, 0.0), "three numbers in"),        # no test part
+    ((0.8, 0.1), "three numbers in"),
+])
+def test_seq_split_refuses_fractions_that_overlap_or_leave_a_part_empty(fractions, match):
+    with pytest.raises(ValueError, match=match):
+        seq_split(100, fractions)
+    with pytest.raises(ValueError, match=r"leave a part empty: train 4, val 0, test 1 frames"):
+        seq_split(5, (0.8, 0.05, 0.15))
+    assert seq_split(100, (0.6, 0.2, 0.2)) == {"train": slice(0, 60), "val": slice(60, 80), "test": slice(80, 100)}

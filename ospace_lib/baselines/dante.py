@@ -633,6 +633,7 @@ class DanteDetector(Detector):
                 best_epoch = len(log["train_loss"]) - 1
         net.eval()
         self.net_ = net
+        self.thresholds_ = {"2/3": 0.5, "1": 0.5}      # a refit forgets the old cuts (the validation frames re-tune them)
         self.history = {"train_frames": len(train), "train_pairs": int(len(tr)), "positive_pairs": int(tr.y.sum()),
                         "val_frames": len(val), "select": select, "epochs": len(log["train_loss"]),
                         "best_epoch": best_epoch + 1, **log}
@@ -683,7 +684,11 @@ class DanteDetector(Detector):
 
         Ties go to the threshold nearest 0.5.
         """
-        frames = list(as_frames(frames))
+        from ..validation import check_annotated
+
+        frames = check_annotated(as_frames(frames), "the cut is tuned on labelled frames")
+        if not frames:
+            raise ValueError("no frames to tune the cut on")
         table = self._table(frames, [f.groups for f in frames], self.frame_sets(frames))
         for T, sc in table.items():
             self.thresholds_[T] = max(sc, key=lambda t: (round(sc[t], 9), -abs(t - 0.5)))

@@ -538,10 +538,11 @@ class AffinityDetector(Detector):
         """Train the pair classifier on annotated ``frames``; tune the cut on ``val_frames``."""
         from sklearn.ensemble import HistGradientBoostingClassifier
 
-        frames = [f for f in frames if f.n_people >= 2]
+        frames = [f for f in as_frames(frames) if f.n_people >= 2]
         for f in frames:
             if not f.annotated:
                 raise ValueError(f"frame {f.timestamp!r} has no annotated groups: cannot train on it")
+        val_frames = as_frames(() if val_frames is None else val_frames)
         if not frames:
             raise ValueError("no annotated frames with two or more people to train on")
         X = np.vstack([self._features(f, cache) for f in frames])
@@ -552,16 +553,21 @@ class AffinityDetector(Detector):
             max_iter=self.max_iter, learning_rate=self.learning_rate, random_state=self.seed).fit(X, y)
         self._forest = _Forest.from_classifier(self.classifier_)
         self.calibration_ = None
+        self.thresholds_ = {"2/3": 0.5, "1": 0.5}      # a refit forgets the old cuts (the validation frames re-tune them)
         self.history = {"train_frames": len(frames), "train_pairs": int(len(y)), "positive_pairs": int(y.sum())}
         if progress:
             print(f"affinity: {len(y)} pairs from {len(frames)} frames", file=sys.stderr, flush=True)
-        if len(val_frames):
+        if val_frames:
             self.tune(val_frames, cache)
         return self
 
     def tune(self, frames: Sequence, cache: FeatureCache | None = None) -> dict:
         """Choose each T's threshold by F1 on annotated ``frames``; returns ``{T: {thr: F1}}``."""
-        frames = list(frames)
+        from ..validation import check_annotated
+
+        frames = check_annotated(frames, "the cut is tuned on labelled frames")
+        if not frames:
+            raise ValueError("no frames to tune the cut on")
         truth = [f.groups for f in frames]
         probs = self.frame_probabilities(frames, cache)
         table = {"2/3": {}, "1": {}}
