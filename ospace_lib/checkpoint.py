@@ -78,14 +78,20 @@ def write_checkpoint(path, kind: str, manifest: dict, arrays: dict) -> Path:
     if clash:
         raise ValueError(f"manifest keys {sorted(clash)} are reserved")
     text = json.dumps({**head, **manifest}, indent=1, sort_keys=True, default=_json_default)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_dir():
+        raise IsADirectoryError(f"{path}: is a folder; give the checkpoint's file name (say {path / 'detector.npz'})")
     tmp = path.with_name(path.name + ".tmp")
-    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED) as z:
-        for name, data in [(MANIFEST, text.encode())] + sorted(blobs.items()):
-            info = zipfile.ZipInfo(name, date_time=_EPOCH)
-            info.external_attr = 0o644 << 16
-            z.writestr(info, data)
-    tmp.replace(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED) as z:
+            for name, data in [(MANIFEST, text.encode())] + sorted(blobs.items()):
+                info = zipfile.ZipInfo(name, date_time=_EPOCH)
+                info.external_attr = 0o644 << 16
+                z.writestr(info, data)
+        tmp.replace(path)
+    except OSError as e:      # a read-only folder, a full disk: name the file asked for, leave nothing behind
+        tmp.unlink(missing_ok=True)
+        raise type(e)(f"{path}: cannot write the checkpoint ({e.strerror or e})") from None
     return path
 
 

@@ -178,6 +178,11 @@ class InputAverage:
         return out_xy, out_yaw
 
 
+def _whole(x) -> bool:
+    """A whole number (an int, or a float like 3.0), not a bool or a fraction like 2.5."""
+    return isinstance(x, numbers.Real) and not isinstance(x, bool) and float(x).is_integer()
+
+
 class GroupTracker:
     """Conversational groups tracked over frames (see the module docstring).
 
@@ -215,9 +220,11 @@ class GroupTracker:
         if not hasattr(detector, "predict"):
             raise ValueError(f"detector must be a Detector, got {type(detector).__name__}")
         self.detector = detector
+        if not _whole(smooth) or smooth < 0:
+            raise ValueError(f"smooth must be an integer >= 0, got {smooth!r}")
         self.smooth = int(smooth)
-        if self.smooth < 0:
-            raise ValueError(f"smooth must be >= 0, got {smooth!r}")
+        if k is not None and not _whole(k):
+            raise ValueError(f"k must be an integer, got {k!r}")
         self.k = (self.smooth // 2 + 1) if k is None else int(k)
         if self.smooth > 1 and not 1 <= self.k <= self.smooth:
             raise ValueError(f"k must be between 1 and smooth={self.smooth}, got {k!r}")

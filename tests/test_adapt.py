@@ -237,6 +237,7 @@ def test_gcff_tune_picks_the_best_setting_and_breaks_ties_towards_its_own(cockta
     real = cocktail.frames[:10]
     for T in ("2/3", "1"):
         h = start.tune(real, T=T)
+        assert h.T == T and start.T == "2/3"          # says what it was tuned for, as adapt does
         assert h.tuning_[(h.stride, h.mdl)] == max(h.tuning_.values())
         assert h.tuning_[(h.stride, h.mdl)] == pytest.approx(f1_at([f.groups for f in real], h.predict_frames(real), T))
         some = (0.3, 6.0)

@@ -204,3 +204,20 @@ def test_registry_refuses_a_changed_file(tmp_path, monkeypatch):
 def test_pretrained_takes_a_T():
     det = ospace_lib.pretrained("affinity", T="1")
     assert det.T == "1" and ospace_lib.pretrained().T == "2/3"
+
+
+def test_a_checkpoint_that_cannot_be_written_names_its_file_and_leaves_nothing(tmp_path, monkeypatch):
+    from ospace_lib.checkpoint import write_checkpoint
+
+    with pytest.raises(IsADirectoryError, match=r"is a folder; give the checkpoint's file name"):
+        write_checkpoint(tmp_path, "test", {}, {"a": np.zeros(2)})
+    real = zipfile.ZipFile.writestr
+
+    def full_disk(self, *a, **k):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(zipfile.ZipFile, "writestr", full_disk)
+    target = tmp_path / "d.npz"
+    with pytest.raises(OSError, match=rf"^{target}: cannot write the checkpoint \(No space left on device\)"):
+        write_checkpoint(target, "test", {}, {"a": np.zeros(2)})
+    monkeypatch.setattr(zipfile.ZipFile, "writestr", real)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []                  # no .tmp left behind

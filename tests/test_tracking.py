@@ -200,6 +200,12 @@ def test_the_tracker_wraps_any_detector():
         GroupTracker(MODEL, smooth=-1)
     with pytest.raises(ValueError, match="k must"):
         GroupTracker(MODEL, smooth=3, k=4)
+    for bad in (2.5, True, "3"):          # int() had taken 2.5 as 2 without a word
+        with pytest.raises(ValueError, match=r"smooth must be an integer >= 0"):
+            GroupTracker(MODEL, smooth=bad)
+    with pytest.raises(ValueError, match=r"k must be an integer, got 1.5"):
+        GroupTracker(MODEL, smooth=3, k=1.5)
+    assert GroupTracker(MODEL, smooth=3.0).smooth == 3
 
 
 def test_the_cli_writes_the_documented_lines(synthetic, tmp_path, capsys):

@@ -371,6 +371,7 @@ class GCFF(Detector):
         best = max(grid, key=lambda g: (round(scores[g], 9), -near(g), -g[0], -g[1]))
         new = type(self)(best[0], best[1], split=self.split, **params)
         new.tuning_ = scores
+        new.T = T                        # what it was tuned for, as adapt and calibrate say
         return new
 
     # ---------------------------------------------------------------------------------
