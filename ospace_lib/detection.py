@@ -26,7 +26,7 @@ import numpy as np
 
 from .checkpoint import read_checkpoint, rebuild
 from .groups import labels_to_groups
-from .validation import _which, check_positions, frame_positions
+from .validation import check_positions, frame_positions, naming_frame
 
 __all__ = ["Detection", "Detector", "T_KEYS", "t_key", "group_labels", "proposal_centres", "as_frames"]
 
@@ -237,13 +237,8 @@ class Detector:
         out = []
         for f in as_frames(frames):
             xy, yaw = frame_positions(f)
-            try:
+            with naming_frame(f):       # a frame the detector cannot take: which one
                 out.append(self._detect(xy, yaw, T).id_groups(f.ids))
-            except ValueError as e:     # a frame the detector cannot take: which one
-                msg = _which(f, str(e))
-                if msg == str(e):
-                    raise
-                raise type(e)(msg) from None
         return out
 
 

@@ -13,6 +13,7 @@ fix.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import numbers
 import os
@@ -169,6 +170,19 @@ def _which(frame, what: str) -> str:
     ts = getattr(frame, "timestamp", None)
     lead = f"the frame at timestamp {ts!r}: "
     return what if ts is None or what.startswith(lead) else lead + what
+
+
+@contextlib.contextmanager
+def naming_frame(frame):
+    """Within it, a ValueError about one frame is raised again (its own type) led by the
+    frame's timestamp (:func:`_which`), unless it already names it or the frame has none."""
+    try:
+        yield
+    except ValueError as e:
+        msg = _which(frame, str(e))
+        if msg == str(e):
+            raise
+        raise type(e)(msg) from None
 
 
 def check_annotated(frames, what: str) -> list:

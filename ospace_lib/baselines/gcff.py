@@ -84,7 +84,7 @@ import warnings
 import numpy as np
 
 from .._compiled import speedups
-from ..validation import _which, check_positions, frame_positions
+from ..validation import check_positions, frame_positions, naming_frame
 from ..detection import Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 
@@ -299,13 +299,8 @@ class GCFF(Detector):
         self._resolve_T(T)
         out = []
         for f in as_frames(frames):
-            try:
+            with naming_frame(f):       # a crowd too large: which frame
                 out.append(labels_to_groups(f.ids, self.partition(*frame_positions(f), validate=False)))
-            except ValueError as e:     # a crowd too large: which frame
-                msg = _which(f, str(e))
-                if msg == str(e):
-                    raise
-                raise type(e)(msg) from None
         return out
 
     def predict_frame(self, xy, yaw, *, validate: bool = True) -> np.ndarray:
