@@ -590,7 +590,8 @@ def _pairwise_rows(rows, pos, vals, n_rows, n):
 
 
 def _pairwise_present(rows, pos, vals, n_rows, n):
-    """:func:`_pairwise_rows` for rows numbered 0 .. ``n_rows`` - 1 (some may have no term)."""
+    """:func:`_pairwise_rows` for rows numbered 0 .. ``n_rows`` - 1, each with a term, so
+    that a step's vectors are as long as its terms, never the frame's."""
     if n < 8:  # numpy: one accumulator, in order
         return np.bincount(rows, weights=vals, minlength=n_rows).astype(float, copy=False)
     if n <= 128:  # numpy: 8 accumulators over the multiple of 8, then the rest in order
@@ -610,20 +611,10 @@ def _pairwise_present(rows, pos, vals, n_rows, n):
     n2 = n // 2
     n2 -= n2 % 8  # numpy: halves, the first a multiple of 8
     left = pos < n2
-    res = np.zeros(n_rows)
-    # the left half's sum, then the right half's added to it; a row with no term in one
-    # half adds an exact 0.0 there, so only the rows present in each half are summed
-    for half, shift, size, first in ((left, 0, n2, True), (~left, n2, n - n2, False)):
-        r = rows[half]
-        if len(r) == 0:
-            continue
-        u, inv = np.unique(r, return_inverse=True)
-        part = _pairwise_present(inv, pos[half] - shift, vals[half], len(u), size)
-        if first:
-            res[u] = part
-        else:
-            res[u] += part
-    return res
+    right = ~left
+    # each half over the rows of this step (a row without a term in a half adds an exact 0.0)
+    return (_pairwise_rows(rows[left], pos[left], vals[left], n_rows, n2)
+            + _pairwise_rows(rows[right], pos[right] - n2, vals[right], n_rows, n - n2))
 
 
 def _flat_costs(PX, PY, QX, QY, CX, CY, e_row, e_person, e_set, h_e, n_frame):
