@@ -242,6 +242,9 @@ class Detector:
         return out
 
 
+_ABSENT = object()
+
+
 def as_frames(frames) -> list:
     """The frames of a Dataset, or of a sequence, as :class:`~ospace_lib.Frame` objects.
 
@@ -259,15 +262,12 @@ def as_frames(frames) -> list:
         frames = frames.frames
     out = []
     for k, f in enumerate(frames):
-        if isinstance(f, Mapping):        # a record as a dict (say, read from JSON): its keys
-            get = f.get
-            missing = [key for key in ("ids", "xy", "yaw") if key not in f]
-        elif not isinstance(f, Frame):
-            get = lambda key, default=None, f=f: getattr(f, key, default)    # noqa: E731
-            missing = [attr for attr in ("ids", "xy", "yaw") if not hasattr(f, attr)]
-        else:
+        if isinstance(f, Frame):
             out.append(f)
             continue
+        # a record's fields: a mapping's keys (say, read from JSON), else its attributes
+        get = f.get if isinstance(f, Mapping) else (lambda key, default=None, f=f: getattr(f, key, default))
+        missing = [key for key in ("ids", "xy", "yaw") if get(key, _ABSENT) is _ABSENT]
         if missing:
             raise ValueError(f"frames[{k}] must have ids, xy and yaw; got {type(f).__name__} without {missing[0]!r}")
         out.append(Frame(timestamp=get("timestamp"), ids=get("ids"), xy=get("xy"), yaw=get("yaw"),

@@ -231,7 +231,7 @@ class GroupTracker:
         if not 0 < min_overlap <= 1:
             raise ValueError(f"min_overlap must be in (0, 1], got {min_overlap!r}")
         self.min_overlap = float(min_overlap)
-        if isinstance(memory, bool) or int(memory) != memory or memory < 0:
+        if not _whole(memory) or memory < 0:
             raise ValueError(f"memory must be an integer >= 0, got {memory!r}")
         self.memory = int(memory)
         if isinstance(margin, bool) or not (isinstance(margin, numbers.Real) and 0 <= margin < 1):

@@ -112,9 +112,9 @@ def check_positions(xy, yaw, *, where: str | None = None, check_units: bool = Tr
         except (TypeError, ValueError):
             kind = None              # ragged: the cast below says so
         if kind in ("b", "c"):       # a cast would pass True as 1.0 and drop an imaginary part
-            what = ("bools" if kind == "b" else "complex numbers") if not isinstance(a, np.ndarray) else None
-            raise ValueError(f"{name} must be real numbers, got a {np.asarray(a).dtype} array" if what is None
-                             else f"{name} must be real numbers, got a {type(a).__name__} of {what}")
+            got = (f"{a.dtype} array" if isinstance(a, np.ndarray)
+                   else f"{type(a).__name__} of {'bools' if kind == 'b' else 'complex numbers'}")
+            raise ValueError(f"{name} must be real numbers, got a {got}")
     try:
         xy = np.asarray(xy, dtype=float)
         yaw = np.asarray(yaw, dtype=float)

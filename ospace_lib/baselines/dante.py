@@ -66,7 +66,7 @@ from ..checkpoint import CheckpointError, build_detector, check_thresholds, regi
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 from ..metrics import T_ALL, T_CARD, Score, match_frame
-from ..validation import check_positions, frame_positions
+from ..validation import check_annotated, check_positions, frame_positions
 
 __all__ = ["pair_features", "mirror", "pair_targets", "dominant_sets", "groups_from_sets", "DanteDetector",
            "CHECKPOINT_KIND", "FEATURES", "THRESHOLDS", "DS_TOL", "DS_MAX_ITER", "DS_SUPPORT"]
@@ -550,9 +550,7 @@ class DanteDetector(Detector):
             raise ValueError(f"select must be 'f1', 'loss' or 'last', got {select!r}")
         train = [f for f in as_frames(train_frames) if f.n_people >= 2]
         val = list(as_frames(val_frames))
-        for f in train + val:
-            if not f.annotated:
-                raise ValueError(f"frame {f.timestamp!r} has no annotated groups: cannot train or validate on it")
+        check_annotated(train + val, "cannot train or validate on it")
         if not train:
             raise ValueError("no annotated frames with two or more people to train on")
         if not val:
@@ -684,8 +682,6 @@ class DanteDetector(Detector):
 
         Ties go to the threshold nearest 0.5.
         """
-        from ..validation import check_annotated
-
         frames = check_annotated(as_frames(frames), "the cut is tuned on labelled frames")
         if not frames:
             raise ValueError("no frames to tune the cut on")

@@ -31,7 +31,7 @@ from .._compiled import speedups
 from ..baselines.gcff import GCFF, _split_segments
 from ..checkpoint import CheckpointError, build_detector, check_thresholds, register_kind, require, write_checkpoint
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
-from ..validation import check_positions, frame_positions
+from ..validation import check_annotated, check_positions, frame_positions
 from ..groups import labels_to_groups
 from ..metrics import score_both
 from ..neighbourhoods import close_pairs, components, triu_pairs
@@ -538,10 +538,7 @@ class AffinityDetector(Detector):
         """Train the pair classifier on annotated ``frames``; tune the cut on ``val_frames``."""
         from sklearn.ensemble import HistGradientBoostingClassifier
 
-        frames = [f for f in as_frames(frames) if f.n_people >= 2]
-        for f in frames:
-            if not f.annotated:
-                raise ValueError(f"frame {f.timestamp!r} has no annotated groups: cannot train on it")
+        frames = check_annotated([f for f in as_frames(frames) if f.n_people >= 2], "cannot train on it")
         val_frames = as_frames(() if val_frames is None else val_frames)
         if not frames:
             raise ValueError("no annotated frames with two or more people to train on")
@@ -563,8 +560,6 @@ class AffinityDetector(Detector):
 
     def tune(self, frames: Sequence, cache: FeatureCache | None = None) -> dict:
         """Choose each T's threshold by F1 on annotated ``frames``; returns ``{T: {thr: F1}}``."""
-        from ..validation import check_annotated
-
         frames = check_annotated(frames, "the cut is tuned on labelled frames")
         if not frames:
             raise ValueError("no frames to tune the cut on")
