@@ -28,8 +28,9 @@ def _load(name, angle="head", annotated_only=True):
 def _print_notes(ds) -> None:
     """One line on stderr, after a command that succeeded, when the dataset's files have
     oddities that were kept or dropped as published (:meth:`Dataset.notes_line`)."""
-    if ds.notes_line():
-        print(ds.notes_line(), file=sys.stderr)
+    line = ds.notes_line()
+    if line:
+        print(line, file=sys.stderr)
 
 
 def cmd_fetch(args):

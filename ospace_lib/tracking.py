@@ -603,5 +603,6 @@ def cmd_track(args) -> None:
                 raise DatasetError(f"{ds.path or ds.name}: {e}") from None
             fh.write(json.dumps(rec) + "\n")
     print(f"wrote {len(ds.frames)} frames to {out}", file=sys.stderr)
-    if ds.notes_line():
-        print(ds.notes_line(), file=sys.stderr)
+    line = ds.notes_line()
+    if line:
+        print(line, file=sys.stderr)
