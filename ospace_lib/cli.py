@@ -200,13 +200,18 @@ def cmd_train(args):
         _print_notes(ds)
         return
     from .augment import FLIPS
+    from .ospace import extent_holding
     from .train import TrainConfig, fit
 
     cfg = TrainConfig(seed=args.seed, weighted=args.weighted, tune_T=args.tune_T,
                       D=ds.stride if ds.stride else 0.7)
     if args.epochs is not None:
         cfg.epochs = args.epochs
-    det = fit(train, val, ds.extent, dataset_room_image(ds, train), cfg, source=ds.name)
+    extent = extent_holding(ds.extent, ds.frames)
+    if extent != ds.extent:       # a field of view that misses people (Coffee Break Seq2's)
+        print(f"note: {ds.name}'s extent {ds.extent} ({ds.extent_source}) misses some of its people; "
+              f"the heatmap covers {tuple(round(v, 2) for v in extent)}")
+    det = fit(train, val, extent, dataset_room_image(ds, train, extent=extent), cfg, source=ds.name)
     det.save(args.out)
     h = det.history
     print(f"trained {len(train)} frames x {len(FLIPS) if cfg.flips else 1} flips in {h['seconds']:.0f} s "

@@ -27,11 +27,36 @@ from .features import MAX_PEOPLE, Normalizer, encode_scenes
 from .model import OSpaceNet, RoomEncoder
 from .ospace import Grid, scene_offset
 
-__all__ = ["GroupDetector", "CHECKPOINT_KIND"]
+__all__ = ["GroupDetector", "CHECKPOINT_KIND", "ROOM_MARGIN", "check_on_grid"]
 
 #: The ``kind`` in a heatmap detector's checkpoint manifest.
 CHECKPOINT_KIND = "ospace-heatmap"
+#: How far (m) past its grid a detector bound to its training room still takes a person
+#: or a room's edge: one cell, so that a slice of the recording whose extent was drawn
+#: round its own people, or someone at the edge of the observed floor, passes.
+ROOM_MARGIN = 0.5
 _ORIGINAL = (False, False)
+
+
+def _rounded(extent) -> tuple:
+    return tuple(round(float(v), 2) for v in extent)
+
+
+def check_on_grid(grid: Grid, frames, room: str, advice: str, source: str = "") -> None:
+    """A ValueError naming the first frame in which someone stands more than
+    :data:`ROOM_MARGIN` past ``grid`` (``room`` says what the grid is, ``advice`` what to
+    do; ``source``, e.g. the dataset, leads the message)."""
+    from .validation import _which
+
+    for f in frames:
+        d = grid.beyond(f.xy)
+        out = np.flatnonzero(d > ROOM_MARGIN)
+        if len(out):
+            ids = ", ".join(str(v) for v in np.asarray(f.ids)[out[:5]]) + (", ..." if len(out) > 5 else "")
+            where = f"{source}: " if source else ""
+            raise ValueError(where + _which(f, f"{len(out)} of {f.n_people} people (id {ids}) stand up to "
+                                               f"{d.max():.2f} m outside {room}, {_rounded(grid.extent)}, where the "
+                                               f"heatmap has no cells; {advice}"))
 
 
 @register_kind(CHECKPOINT_KIND)
@@ -121,6 +146,7 @@ class GroupDetector(Detector):
         proposals in the frame's own coordinates ((P, 2) arrays, or None for a network
         without a person head)."""
         placed = self.to_canvas(frames)
+        self.check_people(placed, source)
         x, m = encode_scenes(placed, self.normalizer, self.max_people, source)
         p = max(1, int(m.sum(1).max())) if len(m) else 1
         r = self._room_vector(room, flip).expand(len(frames), -1)
@@ -161,12 +187,33 @@ class GroupDetector(Detector):
         return self.decode_frames(frames, hms, props, T)
 
     def check_room(self, extent) -> None:
-        """Refuse (a ValueError) frames of a room other than the training room, whose
-        floor rectangle ``extent`` differs from the grid's: a detector that is not
-        scene-centred reads positions in its training room's coordinates. A scene-centred
+        """Refuse (a ValueError) frames of a room that reaches more than
+        :data:`ROOM_MARGIN` past the training room's grid: a detector that is not
+        scene-centred reads positions in its training room's coordinates, and its heatmap
+        has no cells beyond them. A room inside the grid passes (a slice of the training
+        recording whose extent was drawn round its own people, say). A scene-centred
         detector takes any room."""
-        if not self.scene_centred and tuple(map(float, extent)) != self.grid.extent:
-            raise ValueError(f"this detector was trained for the room {self.grid.extent}, not {tuple(extent)}")
+        if self.scene_centred:
+            return
+        from .validation import check_extent
+
+        x0, y0, x1, y1 = check_extent(extent)
+        over = float(self.grid.beyond([[x0, y0], [x1, y1]]).max())
+        if over > ROOM_MARGIN:
+            room = _rounded((x0, y0, x1, y1))
+            raise ValueError(f"this detector was trained for the room {_rounded(self.grid.extent)}, not {room}, which "
+                             f"reaches {over:.2f} m past it; train one on this room, or use a detector that "
+                             "takes any room (ospace_lib.pretrained())")
+
+    def check_people(self, frames, source: str = "") -> None:
+        """Refuse (a ValueError that names the frame) anyone who stands more than
+        :data:`ROOM_MARGIN` past the grid of a detector bound to its training room: the
+        heatmap has no cells there, so their o-space could never be found and they would
+        be left alone without a word. A scene-centred detector checks its canvas itself."""
+        if not self.scene_centred:
+            check_on_grid(self.grid, frames, "the room this detector was trained for",
+                          "train one on this room, or use a detector that takes any room (ospace_lib.pretrained())",
+                          source)
 
     def _detect(self, xy, yaw, T, room=None) -> Detection:
         """One frame's groups; ``extras["heatmap"]`` is the (ny, nx) heatmap on the

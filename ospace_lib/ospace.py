@@ -17,7 +17,7 @@ import numpy as np
 from .validation import check_positions
 
 __all__ = ["Grid", "transactional_points", "ospace_centres", "heatmap", "frame_heatmap", "fit_stride",
-           "person_targets", "scene_offset"]
+           "person_targets", "scene_offset", "extent_holding"]
 
 
 @dataclass(frozen=True)
@@ -68,11 +68,32 @@ class Grid:
         rc = np.asarray(rc, dtype=float).reshape(-1, 2)
         return self.origin + (rc[:, ::-1] + 0.5) * self.cell
 
+    def beyond(self, xy) -> np.ndarray:
+        """How far (m) each floor point ``xy`` (P, 2) lies outside the grid's cells: 0 on
+        the grid, else the distance past its nearest edge along x or y, whichever is more."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        left, right, bottom, top = self.plot_extent()
+        over = np.stack([left - xy[:, 0], xy[:, 0] - right, bottom - xy[:, 1], xy[:, 1] - top], axis=-1)
+        return np.maximum(over.max(-1), 0.0) if len(xy) else np.zeros(0)
+
     def plot_extent(self) -> tuple:
         """``(left, right, bottom, top)`` for ``imshow(..., origin='lower')``."""
         ny, nx = self.shape
         ox, oy = self.origin
         return (ox, ox + nx * self.cell, oy, oy + ny * self.cell)
+
+
+def extent_holding(extent, frames, margin: float = 0.5) -> tuple:
+    """The smallest ``(xmin, ymin, xmax, ymax)`` that holds ``extent`` and everyone in
+    ``frames`` with ``margin`` metres to spare: the floor a heatmap of these frames must
+    cover when a file's field of view misses some of its people."""
+    x0, y0, x1, y1 = map(float, extent)
+    xy = [np.asarray(f.xy, float).reshape(-1, 2) for f in frames]
+    xy = np.concatenate(xy) if xy else np.zeros((0, 2))
+    if len(xy):
+        lo, hi = xy.min(0) - margin, xy.max(0) + margin
+        x0, y0, x1, y1 = min(x0, lo[0]), min(y0, lo[1]), max(x1, hi[0]), max(y1, hi[1])
+    return (float(x0), float(y0), float(x1), float(y1))
 
 
 def transactional_points(xy, yaw, D: float) -> np.ndarray:

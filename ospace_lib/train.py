@@ -17,7 +17,7 @@ import torch
 
 from .augment import FLIPS, flip_array, flip_frame
 from .decode import tune
-from .detector import GroupDetector
+from .detector import GroupDetector, check_on_grid
 from .features import MAX_PEOPLE, Normalizer, encode_scenes
 from .model import OSpaceNet, RoomEncoder
 from .ospace import Grid, fit_stride, frame_heatmap, person_targets
@@ -219,6 +219,10 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
     set_seed(cfg.seed)
     t0 = time.time()
     grid = Grid(tuple(extent), cfg.cell)
+    for frames, what in ((train_frames, "training"), (val_frames, "validation")):
+        check_on_grid(grid, frames, "the extent given for training",
+                      f"the {what} frames must stand in the room; give an extent that holds everyone "
+                      "(ospace_lib.ospace.extent_holding)", source)
     flips = FLIPS if cfg.flips else FLIPS[:1]
     normalizer = Normalizer().fit([flip_frame(f, extent, fl) for fl in flips for f in train_frames])
 

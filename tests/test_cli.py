@@ -4,7 +4,9 @@ import sys
 
 import pytest
 
+import ospace_lib
 from ospace_lib.cli import main
+from ospace_lib.predictions import read_predictions
 from ospace_lib.reference import PUBLISHED_GCFF
 
 
@@ -333,3 +335,23 @@ def test_paper_only_skips_everything_beyond_the_paper_dante_too(monkeypatch, tmp
     assert seen == [dict(out=tmp_path, quick=True, beyond=False, dante=False)]
     assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 0
     assert seen[1] == dict(out=tmp_path, quick=True, beyond=True, dante=True)
+
+
+def test_train_covers_the_people_a_field_of_view_misses(load_named, tmp_path, capsys):
+    """Coffee Break Seq2's published FoV holds one position in eight: the paper's model,
+    trained from the command line, covers everyone, and predicts the same recording."""
+    seq2 = load_named("CoffeeBreak/Seq2")
+    model = tmp_path / "seq2.npz"
+    assert main(["train", "--data", "CoffeeBreak/Seq2", "--epochs", "1", "--out", str(model)]) == 0
+    out = capsys.readouterr().out
+    assert "CoffeeBreak/Seq2's extent (-1.8, 1.0, 4.8, 4.5) (FoV) misses some of its people" in out
+    det = ospace_lib.load(model)
+    assert all(det.grid.beyond(f.xy).max() == 0 for f in seq2.frames)
+    pred = tmp_path / "seq2.jsonl"
+    assert main(["predict", "--data", "CoffeeBreak/Seq2", "--method", "model", "--model", str(model),
+                 "--out", str(pred)]) == 0
+    assert len(read_predictions(pred)) == len(seq2)
+    capsys.readouterr()
+    assert main(["predict", "--data", "CocktailParty", "--method", "model", "--model", str(model),
+                 "--out", str(tmp_path / "cp.jsonl")]) == 2
+    assert "this detector was trained for the room" in capsys.readouterr().err

@@ -203,6 +203,35 @@ def test_track_refuses_a_room_the_detector_was_not_trained_for(detectors, cockta
     assert "trained for the room" in err and str(synthetic.gcff) in err and not out.exists()
 
 
+def test_a_detector_of_one_room_takes_its_slices_and_refuses_people_off_its_grid(detectors, cocktail):
+    """Bound to its training room's grid, the paper's model cannot place an o-space off it:
+    a person there would be left alone without a word. A room inside the grid passes."""
+    from ospace_lib.datasets import load_dataset
+    from ospace_lib.detector import ROOM_MARGIN
+
+    built = detectors["built"]
+    if "paper" not in built:
+        built["paper"] = _trained("paper", cocktail)
+    det = built["paper"]
+    det.check_room((0.5, 0.5, 4.5, 5.5))                 # a part of the room
+    det.check_room(load_dataset("dsutils/CocktailParty").extent)   # the same room, its extent drawn round its people
+    with pytest.raises(ValueError, match=r"not \(-1.8, 1.0, 4.8, 4.5\), which reaches 1.80 m past it"):
+        det.check_room((-1.8, 1.0, 4.8, 4.5))
+    f = cocktail.frames[3]
+    edge = f.xy.copy()
+    edge[0] = [5.0 + ROOM_MARGIN - 0.01, 3.0]            # just inside the margin: taken
+    assert len(det.predict(edge, f.yaw).labels) == f.n_people
+    off = f.xy.copy()
+    off[0] = [8.0, 3.0]
+    with pytest.raises(ValueError, match=r"1 of 6 people \(id 0\) stand up to 3.00 m outside the room"):
+        det.predict(off, f.yaw)
+    with pytest.raises(ValueError, match=rf"timestamp {f.timestamp!r}: 1 of 6 people \(id {f.ids[0]}\)"):
+        det.predict_frames([f.replace(xy=off)])           # a plain list of frames, no extent to check
+    with pytest.raises(ValueError, match="outside the extent given for training"):
+        fit(cocktail.frames[:8], cocktail.frames[8:12], (0.0, 0.0, 3.0, 3.0), None,
+            TrainConfig(epochs=1, seed=0, flips=False), progress=False)
+
+
 def test_detection_checks_itself():
     Detection(labels=[0, 0, -1], groups=[[0, 1]], centres=[[0.5, 0.0]])
     with pytest.raises(ValueError, match="labels do not match"):

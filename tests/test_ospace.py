@@ -3,7 +3,8 @@ import pytest
 
 from ospace_lib.augment import FLIPS, flip_array, flip_frame
 from ospace_lib.datasets import Frame, seq_split
-from ospace_lib.ospace import Grid, fit_stride, frame_heatmap, heatmap, ospace_centres, transactional_points
+from ospace_lib.ospace import (Grid, extent_holding, fit_stride, frame_heatmap, heatmap, ospace_centres,
+                               transactional_points)
 
 
 def test_ospace_centre_of_a_facing_pair():
@@ -91,3 +92,22 @@ def test_person_targets_point_at_the_group_centre():
     off, grouped = person_targets(f, D=0.7)
     assert grouped.tolist() == [True, True, False]
     assert np.allclose(off, [[0.7, 0.0], [-0.7, 0.0], [0.0, 0.0]])
+
+
+def test_how_far_a_point_lies_off_the_grid():
+    g = Grid((0.0, 0.0, 5.2, 6.0), 0.5)             # 11 cells wide: overhangs 0.15 m each side
+    d = g.beyond([[2.0, 3.0], [-0.15, 3.0], [5.55, 3.0], [1.0, -2.0], [-1.0, 9.0], [5.35, 6.0]])
+    assert np.allclose(d, [0.0, 0.0, 0.2, 2.0, 3.0, 0.0])
+    assert g.beyond(np.zeros((0, 2))).shape == (0,)
+
+
+def test_the_extent_that_holds_everyone():
+    class F:
+        def __init__(self, xy):
+            self.xy = np.asarray(xy, float)
+
+    inside = [F([[1.0, 1.0], [2.0, 2.0]])]
+    assert extent_holding((0.0, 0.0, 5.0, 6.0), inside) == (0.0, 0.0, 5.0, 6.0)
+    got = extent_holding((0.0, 0.0, 5.0, 6.0), inside + [F([[-2.0, 3.0]]), F([[4.0, 7.25]])])
+    assert got == (-2.5, 0.0, 5.0, 7.75) and all(type(v) is float for v in got)
+    assert extent_holding((0, 0, 1, 1), []) == (0.0, 0.0, 1.0, 1.0)

@@ -47,9 +47,11 @@ def part_frames(frames, part) -> list:
     return [f for sl in part for f in frames[sl]]
 
 
-def dataset_room_image(dataset, train_frames, px_per_m: float = ROOM_PX_PER_M):
-    """The overhead map of a dataset's room: walls on its extent, and the floor nobody
-    stands on in the training frames (see :func:`ospace_lib.room.cocktail_party_room`)."""
+def dataset_room_image(dataset, train_frames, px_per_m: float = ROOM_PX_PER_M, extent=None):
+    """The overhead map of a dataset's room: walls on its extent (or ``extent``, the floor
+    a heatmap covers), and the floor nobody stands on in the training frames (see
+    :func:`ospace_lib.room.cocktail_party_room`)."""
     from ..room import cocktail_party_room, render_map
 
-    return render_map(cocktail_party_room(list(train_frames), dataset.extent), px_per_m)
+    return render_map(cocktail_party_room(list(train_frames), dataset.extent if extent is None else extent),
+                      px_per_m)
