@@ -74,8 +74,8 @@ import numpy as np
 from .detection import Detector, as_frames
 from .neighbourhoods import components, triu_pairs
 from .groups import repeated_members
-from .validation import (UnitsWarning, _stacklevel_outside_library, check_ids, check_output_path, check_positions,
-                         timestamp_value, units_problems)
+from .validation import (ParameterError, UnitsWarning, _stacklevel_outside_library, check_ids, check_output_path,
+                         check_positions, timestamp_value, units_problems)
 
 __all__ = ["GroupTracker", "InputAverage", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
 
@@ -218,41 +218,42 @@ class GroupTracker:
     def __init__(self, detector: Detector, smooth: int = 0, k: int | None = None, min_overlap: float = 0.5,
                  T=None, memory: int = 0, margin: float = 0.0, average: int = 0, calibrate: bool = False):
         if not hasattr(detector, "predict"):
-            raise ValueError(f"detector must be a Detector, got {type(detector).__name__}")
+            raise ParameterError(f"detector must be a Detector, got {type(detector).__name__}", "detector")
         self.detector = detector
         if not _whole(smooth) or smooth < 0:
-            raise ValueError(f"smooth must be an integer >= 0, got {smooth!r}")
+            raise ParameterError(f"smooth must be an integer >= 0, got {smooth!r}", "smooth")
         self.smooth = int(smooth)
         if k is not None and not _whole(k):
-            raise ValueError(f"k must be an integer, got {k!r}")
+            raise ParameterError(f"k must be an integer, got {k!r}", "k")
         self.k = (self.smooth // 2 + 1) if k is None else int(k)
         if self.smooth > 1 and not 1 <= self.k <= self.smooth:
-            raise ValueError(f"k must be between 1 and smooth={self.smooth}, got {k!r}")
+            raise ParameterError(f"k must be between 1 and smooth={self.smooth}, got {k!r}", "k")
         if not 0 < min_overlap <= 1:
-            raise ValueError(f"min_overlap must be in (0, 1], got {min_overlap!r}")
+            raise ParameterError(f"min_overlap must be in (0, 1], got {min_overlap!r}", "min_overlap")
         self.min_overlap = float(min_overlap)
         if not _whole(memory) or memory < 0:
-            raise ValueError(f"memory must be an integer >= 0, got {memory!r}")
+            raise ParameterError(f"memory must be an integer >= 0, got {memory!r}", "memory")
         self.memory = int(memory)
         if isinstance(margin, bool) or not (isinstance(margin, numbers.Real) and 0 <= margin < 1):
-            raise ValueError(f"margin must be a number in [0, 1), got {margin!r}")
+            raise ParameterError(f"margin must be a number in [0, 1), got {margin!r}", "margin")
         self.margin = float(margin)
         if self.margin and not (hasattr(detector, "groups_from_affinity") and hasattr(detector, "cut")):
-            raise ValueError(f"margin needs a detector with pair probabilities (cut and groups_from_affinity, "
-                             f"as the pair detector has); {type(detector).__name__} has none")
+            raise ParameterError(f"margin needs a detector with pair probabilities (cut and groups_from_affinity, "
+                                 f"as the pair detector has); {type(detector).__name__} has none", "margin")
         if isinstance(average, bool) or not isinstance(average, numbers.Integral) or average < 0:
-            raise ValueError(f"average must be an integer >= 0, got {average!r}")
+            raise ParameterError(f"average must be an integer >= 0, got {average!r}", "average")
         self.average = int(average)
         if not isinstance(calibrate, bool):
-            raise ValueError(f"calibrate must be True or False, got {calibrate!r}")
+            raise ParameterError(f"calibrate must be True or False, got {calibrate!r}", "calibrate")
         if calibrate and not hasattr(detector, "calibrate"):
-            raise ValueError(f"calibrate needs a detector with a cut to calibrate (the pair detector); "
-                             f"{type(detector).__name__} has none")
+            raise ParameterError(f"calibrate needs a detector with a cut to calibrate (the pair detector); "
+                                 f"{type(detector).__name__} has none", "calibrate")
         if calibrate and self.margin:
-            raise ValueError("calibrate and margin together are not supported: the margin holds pairs at a fixed cut")
+            raise ParameterError("calibrate and margin together are not supported: the margin holds pairs at a "
+                                 "fixed cut", "calibrate")
         self.calibrate = calibrate
         if T not in (None, "2/3", "1"):
-            raise ValueError(f"T must be None, '2/3' or '1', got {T!r}")
+            raise ParameterError(f"T must be None, '2/3' or '1', got {T!r}", "T")
         self.T = T
         self.reset()
 
@@ -570,6 +571,20 @@ def _detector(method, ds):
     return load_name_or_file(method)
 
 
+#: The ``track`` option of each GroupTracker parameter it sets.
+_TRACK_OPTIONS = {"smooth": "--smooth", "memory": "--memory", "margin": "--margin", "average": "--average",
+                  "calibrate": "--calibrate", "T": "--tuned-for"}
+
+
+def _as_option(e: ParameterError) -> str:
+    """The message of a tracker's parameter error in the words of ``track``'s options."""
+    msg, name = str(e), e.parameter
+    option = _TRACK_OPTIONS.get(name)
+    if option is None:
+        return msg
+    return option + msg[len(name):] if msg.startswith(name + " ") else f"{option}: {msg}"
+
+
 def cmd_track(args) -> None:
     from .datasets import DatasetError, load_dataset
 
@@ -586,11 +601,8 @@ def cmd_track(args) -> None:
     try:
         tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory, margin=args.margin,
                                average=args.average, calibrate=args.calibrate)
-    except ValueError as e:   # memory, smooth, average, margin: each message starts with its parameter
-        msg = str(e)
-        first = msg.split(" ", 1)[0]
-        raise DatasetError(f"--{msg}" if first in ("memory", "smooth", "margin", "average", "calibrate")
-                           else msg) from None
+    except ParameterError as e:   # the parameter's own option, where the command line has one
+        raise DatasetError(_as_option(e)) from None
     try:
         out = check_output_path(args.out)
     except ValueError as e:

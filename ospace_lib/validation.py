@@ -26,7 +26,7 @@ import numpy as np
 
 __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
            "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "DEG_FRACTIONAL_SHARE", "DEG_FRACTIONAL_SUSPECT", "check_extent", "check_points", "check_positive",
-           "check_image_size", "timestamp_value", "check_output_path", "check_annotated"]
+           "check_image_size", "timestamp_value", "check_output_path", "check_annotated", "ParameterError"]
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
 #: distance to their nearest neighbour) is above this many metres look like centimetres.
@@ -162,6 +162,15 @@ def _stacklevel_outside_library() -> int:
             return level
         frame, level = frame.f_back, level + 1
     return max(level - 1, 1)
+
+
+class ParameterError(ValueError):
+    """A ValueError about one parameter of a constructor, whose name it carries in
+    :attr:`parameter`, so that a command line can name its own option instead."""
+
+    def __init__(self, message: str, parameter: str | None = None):
+        super().__init__(message)
+        self.parameter = parameter
 
 
 def _which(frame, what: str) -> str:

@@ -315,7 +315,7 @@ def test_the_cli_takes_a_margin(synthetic, tmp_path, capsys):
     assert len(out.read_text().splitlines()) == len(synthetic.annotated)
     assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--method", "gcff",
                  "--margin", "0.1"]) == 2
-    assert "pair probabilities" in capsys.readouterr().err
+    assert "error: --margin needs a detector with pair probabilities" in capsys.readouterr().err
 
 
 # ------------------------------------------------------------------ averaging the input
@@ -413,7 +413,7 @@ def test_the_cli_takes_an_average(synthetic, tmp_path, capsys):
     assert [json.loads(x) for x in out.read_text().splitlines()] == json.loads(json.dumps(want))
     assert want != track_records(GCFF.for_dataset(ds), ds.frames)   # the average changed something
     assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--average", "-1"]) == 2
-    assert "average" in capsys.readouterr().err
+    assert "error: --average must be an integer >= 0, got -1" in capsys.readouterr().err
 
 
 # ------------------------------------------------------------------ calibrating online
@@ -478,4 +478,20 @@ def test_the_cli_takes_calibrate(synthetic, tmp_path, capsys):
     assert len(out.read_text().splitlines()) == len(synthetic.annotated)
     assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--method", "gcff",
                  "--calibrate"]) == 2
-    assert "calibrate needs" in capsys.readouterr().err
+    assert "error: --calibrate needs a detector with a cut" in capsys.readouterr().err
+    assert main(["track", "--data", str(synthetic.gcff), "--out", str(out), "--calibrate", "--margin", "0.1"]) == 2
+    assert "error: --calibrate and margin together are not supported" in capsys.readouterr().err
+
+
+def test_a_bad_parameter_names_itself():
+    """The tracker's refusals carry the parameter, which ``track`` turns into its option."""
+    from ospace_lib.validation import ParameterError
+
+    det = GCFF(stride=0.7, mdl=3.0)
+    for kw, name in (({"smooth": 2.5}, "smooth"), ({"smooth": 3, "k": 4}, "k"), ({"memory": -1}, "memory"),
+                     ({"margin": 1.0}, "margin"), ({"margin": 0.1}, "margin"), ({"average": True}, "average"),
+                     ({"calibrate": 1}, "calibrate"), ({"calibrate": True}, "calibrate"), ({"T": "2"}, "T"),
+                     ({"min_overlap": 0}, "min_overlap")):
+        with pytest.raises(ParameterError) as e:
+            GroupTracker(det, **kw)
+        assert e.value.parameter == name and isinstance(e.value, ValueError), kw
