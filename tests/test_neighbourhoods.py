@@ -182,6 +182,21 @@ def test_a_neighbourhood_too_large_to_solve_is_refused_and_its_frame_named(affin
     assert np.array_equal(GCFF(0.7, 3.0).partition(xy, yaw), lab)
 
 
+def test_predict_refuses_a_crowd_whose_affinity_would_not_fit(affinity, monkeypatch):
+    """``predict`` returns a dense (P, P) affinity: past MAX_AFFINITY_PEOPLE it says so,
+    and ``predict_frames``, which builds none, still gives the groups."""
+    from ospace_lib import Frame
+    from ospace_lib.beyond import affinity as A
+
+    xy, yaw, _ = synthetic_crowd(150, spacing=3.0, seed=1)
+    want = affinity.predict(xy, yaw).id_groups(np.arange(150))
+    monkeypatch.setattr(A, "MAX_AFFINITY_PEOPLE", 149)
+    with pytest.raises(ValueError, match=r"^150 people: predict's \(P, P\) affinity would take 0.0 GB \(it takes "
+                                         r"at most 149 people\); predict_frames gives the groups without it"):
+        affinity.predict(xy, yaw)
+    assert affinity.predict_frames([Frame(timestamp=0, ids=np.arange(150), xy=xy, yaw=yaw)]) == [want]
+
+
 def test_a_small_frame_is_scored_whole(affinity):
     """Up to SMALL_FRAME people every pair is scored, with the whole frame's numbers
     (here people far apart: the neighbourhood path would score none of the far pairs)."""

@@ -38,7 +38,7 @@ from ..neighbourhoods import close_pairs, components, triu_pairs
 from .linkage import average_link
 
 __all__ = ["pair_features", "pair_targets", "average_link", "AffinityDetector", "FeatureCache", "FEATURES",
-           "GCFF_GRID", "CHECKPOINT_KIND"]
+           "GCFF_GRID", "CHECKPOINT_KIND", "MAX_AFFINITY_PEOPLE"]
 
 #: GCFF parameters (stride m, mdl m²) whose co-membership is a pair feature. Label costs
 #: of 6 m² as well (nine settings) score the same when the model is chosen (the left-out
@@ -54,6 +54,10 @@ PAIR_REACH = 6.0
 #: Frames of up to this many people are scored whole (every pair, one average linkage):
 #: the whole frame's computation itself, and cheaper there than finding neighbourhoods.
 SMALL_FRAME = 12
+#: The most people ``predict`` takes: its ``extras["affinity"]`` is a dense (P, P) matrix,
+#: 3.2 GB at 20,000 people (the largest crowd benchmarked). ``predict_frames`` builds
+#: no such matrix and takes any crowd whose neighbourhoods GCFF can solve.
+MAX_AFFINITY_PEOPLE = 20_000
 #: Strides (m) at which the distance of two people's o-space proposals is a feature.
 PROPOSAL_STRIDES = (0.5, 0.7, 0.9)
 FEATURES = (("distance", "facing_sum", "facing_product", "side_sum", "relative_orientation",
@@ -716,6 +720,9 @@ class AffinityDetector(Detector):
     def _detect(self, xy, yaw, T, room=None) -> Detection:
         # room: pair affinities use no room map
         P = len(xy)
+        if P > MAX_AFFINITY_PEOPLE:
+            raise ValueError(f"{P} people: predict's (P, P) affinity would take {P * P * 8 / 1e9:.1f} GB (it takes "
+                             f"at most {MAX_AFFINITY_PEOPLE} people); predict_frames gives the groups without it")
         aff = np.eye(P)
         if self.split:
             (part,), (i, j, prob) = self._split_partition(xy, yaw, [self.thresholds_[T]])
