@@ -29,13 +29,14 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 import shutil
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 __all__ = ["BEGIN", "END", "BEGIN_HIDDEN", "END_HIDDEN", "STUB", "Exercise", "stub_source", "exercises",
-           "release_notebook", "release", "coalesce_streams", "stage_book", "build_book", "main"]
+           "release_notebook", "release", "coalesce_streams", "link_names", "stage_book", "build_book", "main"]
 
 BEGIN = "### BEGIN SOLUTION"
 END = "### END SOLUTION"
@@ -234,10 +235,29 @@ def coalesce_streams(path: Path | str) -> bool:
 ROOT = Path(__file__).resolve().parents[1]
 
 
+_LESSON = re.compile(r"(?<![\w\[/])([Ll]esson (\d\d))(?![\w\]])")
+_README = re.compile(r"(?<![\w\[`])the README(?![\w\]`])")
+_CODE = re.compile(r"(```.*?```|`[^`\n]*`)", re.S)
+
+
+def link_names(text: str, lessons: dict, readme: str | None = None) -> str:
+    """Markdown ``text`` with each mention of a lesson ("lesson 04") made a link to its
+    page, ``lessons`` mapping its two digits to the link's target; and with ``readme``,
+    "the README" made a link to it. Code (spans and fenced blocks) and link texts are left
+    as they are, as are lessons that ``lessons`` does not hold."""
+    def names(part: str) -> str:
+        part = _LESSON.sub(lambda m: f"[{m.group(1)}]({lessons[m.group(2)]})" if m.group(2) in lessons
+                           else m.group(0), part)
+        return _README.sub(f"[the README]({readme})", part) if readme else part
+
+    return "".join(p if k % 2 else names(p) for k, p in enumerate(_CODE.split(text)))
+
+
 def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
-    """Lay out the site's sources in ``dest`` (made anew): ``docs/`` as it is, the lesson
-    notebooks under ``lessons/`` and the report (``results.md`` and its figures) under
-    ``results/``. Returns ``dest``."""
+    """Lay out the site's sources in ``dest`` (made anew): ``docs/`` and the README as
+    ``readme.md``, the lesson notebooks under ``lessons/`` and the report (``results.md``
+    and its figures) under ``results/``. Mentions of a lesson, and of the README in the
+    pages, become links (:func:`link_names`). Returns ``dest``."""
     root, dest = Path(root), Path(dest)
     missing = [d for d in ("docs", "notebooks") if not (root / d).is_dir()]
     if missing:
@@ -246,8 +266,18 @@ def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
     if dest.exists():
         shutil.rmtree(dest)
     shutil.copytree(root / "docs", dest)
+    notebooks = sorted((root / "notebooks").glob("*.ipynb"))
+    numbered = {p.name[:2]: p.name for p in notebooks if p.name[:2].isdigit()}
+    from_docs = {k: f"lessons/{v}" for k, v in numbered.items()}
+    readme = root / "README.md"
+    for page in sorted(dest.glob("*.md")):
+        page.write_text(link_names(page.read_text(), from_docs, "readme.md" if readme.is_file() else None))
+    if readme.is_file():
+        # the README's links to the docs point into docs/ of the repository; here they are beside it
+        text = readme.read_text().replace("](docs/", "](")
+        (dest / "readme.md").write_text(link_names(text, from_docs))
     (dest / "lessons").mkdir()
-    for p in sorted((root / "notebooks").glob("*.ipynb")):
+    for p in notebooks:
         # the site shows each exercise's solution folded ("hide-input"): a reader sees the task,
         # the check and its verdict, and opens the solution only on purpose
         nb = json.loads(p.read_text())
@@ -256,6 +286,9 @@ def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
                 tags = c.setdefault("metadata", {}).setdefault("tags", [])
                 if "hide-input" not in tags:
                     tags.append("hide-input")
+            if c["cell_type"] == "markdown":
+                text = link_names(_source(c), numbered, "../readme.md" if readme.is_file() else None)
+                c["source"] = text.splitlines(keepends=True)
         (dest / "lessons" / p.name).write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
     res = dest / "results"
     res.mkdir()

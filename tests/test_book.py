@@ -110,6 +110,23 @@ def test_the_results_page_has_the_report_tables_and_figures(site):
     assert len([s for s in page.imgs if s.endswith(".png")]) == len(figs) > 0
 
 
+def test_mentions_of_lessons_and_of_the_readme_are_links(site):
+    """The pages name each other in prose ("lesson 04", "the README"): on the site those are
+    links to the pages, and the README's links to its own sections land on a heading."""
+    page = _parse(site / "lessons" / "05_augmentation.html")
+    assert {"02_room_mapping.html", "04_ospace_heatmaps.html"} <= set(page.links)
+    exp = _parse(site / "experiments.html")
+    assert "readme.html" in exp.links and "lessons/10_beyond_the_paper.html" in exp.links
+    readme = (site / "readme.html").read_text()
+    inner = [h[1:] for h in _parse(site / "readme.html").links if h.startswith("#") and len(h) > 1]
+    assert "benchmarks" in inner and all(f'id="{a}"' in readme for a in inner)
+    for lesson in LESSONS:             # every link between pages lands on a page that was built
+        path = site / "lessons" / f"{lesson}.html"
+        for h in _parse(path).links:
+            if not h.startswith(("http", "#", "mailto:")):
+                assert (path.parent / h.split("#")[0]).resolve().is_file(), f"{lesson}: broken link {h}"
+
+
 def _chromium(*args, timeout=120):
     if not CHROMIUM:
         pytest.skip("no chromium on this machine (Debian's `chromium` package): the site was built and checked, "

@@ -289,3 +289,16 @@ def test_a_common_wrong_answer_gets_a_message_not_a_crash(lesson, grade_id, what
     else:
         assert isinstance(err, AssertionError), f"{grade_id} ({what}): the check crashed instead of saying why: {err!r}"
         assert says in str(err), f"{grade_id} ({what}): the message {str(err)!r} does not say {says!r}"
+
+
+def test_lessons_and_the_readme_named_in_prose_become_links():
+    from ospace_lib.course import link_names
+
+    lessons = {"04": "04_ospace_heatmaps.ipynb", "10": "10_beyond_the_paper.ipynb"}
+    assert link_names("see lesson 04, and Lesson 10.", lessons) == \
+        "see [lesson 04](04_ospace_heatmaps.ipynb), and [Lesson 10](10_beyond_the_paper.ipynb)."
+    for kept in ("`lesson 04`", "[lesson 04](x.ipynb)", "lessons/04", "lesson 044", "lesson 05",
+                 "```\nlesson 04 and the README\n```", "`the README`"):
+        assert link_names(kept, lessons, "readme.md") == kept, kept
+    assert link_names("the README's table", lessons, "readme.md") == "[the README](readme.md)'s table"
+    assert link_names("the README", lessons) == "the README"        # no README to link to
