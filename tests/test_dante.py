@@ -15,7 +15,7 @@ import ospace_lib
 from ospace_lib.baselines import dante as D
 from ospace_lib.baselines.dante import DanteDetector, dominant_sets, groups_from_sets, mirror, pair_features
 from ospace_lib.checkpoint import CheckpointError, read_checkpoint, write_checkpoint
-from ospace_lib.datasets import seq_split
+from ospace_lib.datasets import Frame, seq_split
 from ospace_lib.experiments.splits import dante_folds, part_frames, split_parts
 from ospace_lib.metrics import score_both
 
@@ -461,3 +461,21 @@ def test_the_fold_figure_sets_each_file_apart(tmp_path):
     assert _folds(tmp_path / "none.png", {"experiments": []}) is None and not (tmp_path / "none.png").exists()
     mat_only = [e for e in results["experiments"] if e["dataset"] == "CocktailParty"]
     assert list(_folds(tmp_path / "mat.png", {"experiments": mat_only})) == ["our protocol, GCFF .mat file"]
+
+
+def test_a_crowd_is_scored_a_block_at_a_time_and_one_too_large_refused(trained, monkeypatch):
+    """Every pair reads everyone else: P^3 cells. A frame of more than BLOCK cells is
+    scored a block of pairs at a time (the same probabilities, to float rounding); past
+    MAX_PEOPLE people, a message instead of running out of memory."""
+    rng = np.random.default_rng(4)
+    xy, yaw = rng.uniform(0, 12, (30, 2)), rng.uniform(-np.pi, np.pi, 30)
+    whole = trained._pair_probabilities(xy, yaw)
+    monkeypatch.setattr(D, "BLOCK", 5 * 28)                # blocks of five pairs (each reads 28 others)
+    np.testing.assert_allclose(trained._pair_probabilities(xy, yaw), whole, atol=1e-6)
+    assert trained.predict(xy, yaw).groups is not None
+    monkeypatch.setattr(D, "MAX_PEOPLE", 29)
+    with pytest.raises(ValueError, match=r"^30 people: DANTE scores each of the P\(P-1\) pairs .* at most 29 people"):
+        trained.predict(xy, yaw)
+    frame = Frame(timestamp=3, ids=np.arange(30), xy=xy, yaw=yaw)
+    with pytest.raises(ValueError, match=r"^the frame at timestamp 3: 30 people"):
+        trained.predict_frames([frame])

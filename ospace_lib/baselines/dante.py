@@ -66,13 +66,19 @@ from ..checkpoint import CheckpointError, build_detector, check_thresholds, regi
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 from ..metrics import T_ALL, T_CARD, Score, match_frame
-from ..validation import check_annotated, check_positions, frame_positions
+from ..validation import check_annotated, check_positions, frame_positions, naming_frame
 
 __all__ = ["pair_features", "mirror", "pair_targets", "dominant_sets", "groups_from_sets", "DanteDetector",
            "CHECKPOINT_KIND", "FEATURES", "THRESHOLDS", "DS_TOL", "DS_MAX_ITER", "DS_SUPPORT"]
 
 #: The ``kind`` in a DANTE checkpoint's manifest.
 CHECKPOINT_KIND = "ospace-dante"
+#: The most people in a frame DANTE scores (see ``DanteDetector._pair_probabilities``):
+#: its cost grows as P^3, about 30 s at 200 people on one core.
+MAX_PEOPLE = 250
+#: Frames of more (pair, other person) cells than this are scored a block of pairs at a
+#: time: the network's widest layer then holds at most about 256 MB.
+BLOCK = 500_000
 #: What each person is in pair-centred coordinates.
 FEATURES = ("x", "y", "cos", "sin")
 #: Replicator dynamics stop when no weight moves by more than this, or after this many
@@ -115,9 +121,17 @@ def pair_features(xy, yaw, *, validate: bool = True) -> tuple[np.ndarray, np.nda
     yaw = np.asarray(yaw, dtype=float).reshape(-1)
     P = len(xy)
     i, j = np.nonzero(~np.eye(P, dtype=bool))
+    dyad, context = _pair_rows(xy, yaw, i, j)
+    return dyad, context, i, j
+
+
+def _pair_rows(xy, yaw, i, j) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`pair_features`' dyad and context rows of the ordered pairs ``(i, j)`` alone
+    (checked arrays), so that a crowd's rows can be built a block at a time."""
+    P = len(xy)
     n = len(i)
     if n == 0:
-        return np.zeros((0, 2, 4)), np.zeros((0, max(P - 2, 0), 4)), i, j
+        return np.zeros((0, 2, 4)), np.zeros((0, max(P - 2, 0), 4))
     d = xy[i] - xy[j]
     dist = np.hypot(d[:, 0], d[:, 1])
     same = dist < 1e-12
@@ -138,7 +152,7 @@ def pair_features(xy, yaw, *, validate: bool = True) -> tuple[np.ndarray, np.nda
     others[rows, j] = False
     k = np.nonzero(others)[1].reshape(n, P - 2)
     context = feats[rows[:, None], k]
-    return dyad, context, i, j
+    return dyad, context
 
 
 def mirror(features: np.ndarray) -> np.ndarray:
@@ -698,17 +712,32 @@ class DanteDetector(Detector):
             raise RuntimeError("this DanteDetector is not fitted yet: call fit() or load a checkpoint")
 
     def _pair_probabilities(self, xy, yaw) -> np.ndarray:
-        """Probability of each ordered pair (pair_features order) of checked arrays."""
+        """Probability of each ordered pair (pair_features order) of checked arrays.
+
+        Every pair reads everyone else, so a frame of P people is P(P-1) rows of P-2
+        others: past :data:`MAX_PEOPLE` it is refused. A frame of more than
+        :data:`BLOCK` (row, other) cells is scored a block of rows at a time, which bounds
+        the memory and not the time."""
         torch = _torch()
         self._fitted()
-        dyad, ctx, _, _ = pair_features(xy, yaw, validate=False)
-        if not len(dyad):
+        P = len(xy)
+        if P > MAX_PEOPLE:
+            raise ValueError(f"{P} people: DANTE scores each of the P(P-1) pairs against the P-2 others, a cost that "
+                             f"grows as P^3; it takes at most {MAX_PEOPLE} people (the pair detector, "
+                             "ospace_lib.pretrained(), takes crowds)")
+        i, j = np.nonzero(~np.eye(P, dtype=bool))
+        if not len(i):
             return np.zeros(0)
-        mask = np.ones(ctx.shape[:2], dtype=bool)
+        step = len(i) if len(i) * (P - 2) <= BLOCK else max(1, BLOCK // (P - 2))
+        out = []
         with torch.no_grad(), _torch_threads(self.threads):
-            logits = self.net_(torch.from_numpy(dyad.astype(np.float32)), torch.from_numpy(ctx.astype(np.float32)),
-                               torch.from_numpy(mask))
-        return torch.sigmoid(logits).double().numpy()
+            for a in range(0, len(i), step):
+                dyad, ctx = _pair_rows(xy, yaw, i[a:a + step], j[a:a + step])
+                mask = np.ones(ctx.shape[:2], dtype=bool)
+                logits = self.net_(torch.from_numpy(dyad.astype(np.float32)),
+                                   torch.from_numpy(ctx.astype(np.float32)), torch.from_numpy(mask))
+                out.append(torch.sigmoid(logits).double().numpy())
+        return np.concatenate(out)
 
     def affinity(self, xy, yaw) -> np.ndarray:
         """The symmetric (P, P) affinity matrix of one frame (mean of the two orders; 1 on the diagonal)."""
@@ -723,8 +752,9 @@ class DanteDetector(Detector):
         probs = []
         with _torch_threads(self.threads):
             for f in frames:
-                xy, yaw = frame_positions(f)
-                probs.append(self._pair_probabilities(xy, yaw))
+                with naming_frame(f):
+                    xy, yaw = frame_positions(f)
+                    probs.append(self._pair_probabilities(xy, yaw))
         return _frame_sets([f.n_people for f in frames], probs,
                            self.ds_tol, self.ds_max_iter, self.ds_support)
 
