@@ -27,8 +27,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .validation import (MAX_POSITION, UNIT_FIXES, UnitsWarning, _stacklevel_outside_library, check_ids, check_positions,
-                         units_problems, wrap_angle)
+from .validation import (MAX_POSITION, UNIT_FIXES, UnitsWarning, _stacklevel_outside_library, check_groups, check_ids,
+                         check_positions, units_problems, wrap_angle)
 
 __all__ = [
     "DatasetError",
@@ -100,7 +100,9 @@ class Frame:
     ------
     ValueError
         Naming the timestamp, when the positions or orientations are not finite numbers
-        of shapes (P, 2) and (P,), or the ids are not P distinct integers.
+        of shapes (P, 2) and (P,), the ids are not P distinct integers, or the groups are
+        not groups of whole-number ids with no one in two
+        (:func:`~ospace_lib.validation.check_groups`).
     """
 
     timestamp: object
@@ -119,8 +121,10 @@ class Frame:
         try:
             xy, yaw = check_positions(self.xy, self.yaw, where=where, check_units=check_units)
             ids = check_ids(self.ids, len(xy))
+            groups = None if self.groups is None else check_groups(self.groups)
         except ValueError as e:
             raise ValueError(f"{where}: {e}") from None
+        object.__setattr__(self, "groups", groups)
         object.__setattr__(self, "ids", ids)
         object.__setattr__(self, "xy", xy)
         object.__setattr__(self, "yaw", wrap_angle(yaw))

@@ -26,7 +26,8 @@ import numpy as np
 
 __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
            "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "DEG_FRACTIONAL_SHARE", "DEG_FRACTIONAL_SUSPECT", "check_extent", "check_points", "check_positive",
-           "check_image_size", "timestamp_value", "check_output_path", "check_annotated", "ParameterError"]
+           "check_image_size", "timestamp_value", "check_output_path", "check_annotated", "ParameterError",
+           "check_groups"]
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
 #: distance to their nearest neighbour) is above this many metres look like centimetres.
@@ -365,6 +366,36 @@ def check_ids(ids, n: int | None = None) -> np.ndarray:
     if n is not None and len(out) != n:
         raise ValueError(f"{len(out)} ids for {n} people")
     return out
+
+
+def check_groups(groups) -> tuple:
+    """A frame's true groups as a tuple of tuples of int, singletons included.
+
+    Each group is one or more distinct whole-number ids (:func:`check_ids`), and no one
+    is in two groups. A member need not be among the frame's people: the published files
+    annotate a few people the tracker lost, and the metric counts them as missed.
+    """
+    if isinstance(groups, (str, bytes)) or not hasattr(groups, "__iter__"):
+        raise ValueError(f"groups must be a sequence of groups of person ids, got {groups!r}")
+    out, seen = [], {}
+    for g in groups:
+        if isinstance(g, (str, bytes)) or not hasattr(g, "__iter__"):
+            raise ValueError(f"each group must be a sequence of person ids, got {g!r}")
+        g = list(g)
+        if any(isinstance(m, (bool, np.bool_)) for m in g):
+            raise ValueError(f"group {g!r}: person ids must be integers, not booleans")
+        try:
+            members = tuple(int(m) for m in check_ids(g))
+        except ValueError as e:
+            raise ValueError(f"group {g!r}: {e}") from None
+        if not members:
+            raise ValueError("a group with no members")
+        for m in members:
+            if m in seen:
+                raise ValueError(f"person {m} is in two groups, {seen[m]} and {members}")
+            seen[m] = members
+        out.append(members)
+    return tuple(out)
 
 
 def check_extent(extent) -> tuple:

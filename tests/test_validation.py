@@ -295,3 +295,23 @@ def test_booleans_complex_numbers_and_masked_values_are_not_positions():
     with pytest.raises(ValueError, match="masked array with masked values"):
         check_positions(masked, YAW)
     assert np.array_equal(check_positions(np.ma.masked_array(XY), YAW)[0], XY)    # nothing masked: fine
+
+
+def test_a_frames_groups_are_checked_as_the_loaders_check_them():
+    """A person in two groups, or an id that is no whole number, is refused with the frame
+    named: tuning on such groups would score a truth that cannot be."""
+    from ospace_lib.datasets import Frame
+    from ospace_lib.validation import check_groups
+
+    xy, yaw = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]), np.zeros(3)
+    f = Frame(timestamp=5, ids=[1, 2, 3], xy=xy, yaw=yaw, groups=[[1, 2.0], np.array([3])])
+    assert f.groups == ((1, 2), (3,)) and all(type(m) is int for g in f.groups for m in g)
+    assert Frame(timestamp=5, ids=[1, 2, 3], xy=xy, yaw=yaw, groups=((1, 9),)).groups == ((1, 9),)  # a lost member
+    for groups, message in ((((1, 2), (2, 3)), r"person 2 is in two groups, \(1, 2\) and \(2, 3\)"),
+                            (((1,), (1, 2)), "person 1 is in two groups"),
+                            ((("a", "b"),), "must be integers"), (((1.5, 2),), r"whole numbers\), got \[1.5\]"),
+                            (([True, 2],), "not booleans"), ((3,), "each group must be a sequence"),
+                            ("ab", "groups must be a sequence"), (((),), "a group with no members")):
+        with pytest.raises(ValueError, match=r"^frame 5: .*" + message):
+            Frame(timestamp=5, ids=[1, 2, 3], xy=xy, yaw=yaw, groups=groups)
+    assert check_groups([]) == ()
