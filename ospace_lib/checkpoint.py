@@ -8,9 +8,11 @@ timestamps (so one detector always gives the same bytes and the same SHA-256):
   needs to rebuild itself (hyper-parameters, feature names, thresholds, training data);
 * one ``<name>.npy`` entry per array, read with ``allow_pickle=False``.
 
-:func:`read_checkpoint` checks the manifest, every array's dtype and shape against it,
-and that nothing else is in the file; anything else is refused with a
-:class:`CheckpointError` that names the file. No pickle is ever loaded: the checkpoints
+:func:`read_checkpoint` checks the archive before it unpacks anything (no repeated,
+encrypted or oddly packed entry, nothing that would unpack past :data:`MAX_MANIFEST_BYTES`
+or :data:`MAX_ARRAY_BYTES`), then the manifest, every array's ``.npy`` header against it
+before its data are read, and that nothing else is in the file; anything else is refused
+with a :class:`CheckpointError` that names the file. No pickle is ever loaded: the checkpoints
 of earlier releases (a pickle behind an ``ospace-affinity-checkpoint`` header, or a torch
 file) are refused, with a word on how to rebuild them.
 """
@@ -19,6 +21,8 @@ from __future__ import annotations
 
 import io
 import json
+import lzma
+import math
 import zipfile
 import zlib
 from pathlib import Path
@@ -34,6 +38,11 @@ FORMAT_VERSION = 2
 MANIFEST = "manifest.json"
 #: Array dtypes a checkpoint may hold (no object arrays, so nothing to unpickle).
 DTYPES = ("float32", "float64", "int64", "int32", "bool", "uint8")
+#: The most bytes a checkpoint's manifest, and all its arrays together, may hold once
+#: unpacked (the committed detectors: 6 kB and 11 MB). Checked on the sizes the archive
+#: declares before anything is read, so that a small file cannot unpack into gigabytes.
+MAX_MANIFEST_BYTES = 1 << 20
+MAX_ARRAY_BYTES = 1 << 30
 _OLD_PICKLE_HEADER = b"ospace-affinity-checkpoint\n"
 _ZIP_MAGIC = b"PK\x03\x04"
 _EPOCH = (1980, 1, 1, 0, 0, 0)
@@ -102,8 +111,10 @@ def _refuse(path, why):
 def _open(path: Path) -> zipfile.ZipFile:
     if path.is_dir():
         raise FileNotFoundError(f"{path}: is a folder; give the checkpoint file itself")
-    if not path.is_file():
+    if not path.exists():
         raise FileNotFoundError(f"{path}: checkpoint not found")
+    if not path.is_file():
+        _refuse(path, "not a regular file (a checkpoint is a zip file)")
     with open(path, "rb") as fh:
         start = fh.read(len(_OLD_PICKLE_HEADER))
     if start == _OLD_PICKLE_HEADER:
@@ -113,18 +124,50 @@ def _open(path: Path) -> zipfile.ZipFile:
         _refuse(path, "not an ospace checkpoint (expected a zip of .npy arrays and manifest.json; torch and "
                       "pickle files of earlier releases are not loaded: retrain or rebuild them)")
     try:
-        return zipfile.ZipFile(path)
-    except zipfile.BadZipFile as e:
+        z = zipfile.ZipFile(path)
+    except (zipfile.BadZipFile, *_DAMAGED) as e:
         _refuse(path, f"a damaged checkpoint ({e})")
+    try:
+        _check_entries(path, z)
+    except BaseException:
+        z.close()
+        raise
+    return z
 
 
-#: What reading a damaged zip entry raises (a bad CRC, a truncated or corrupt entry).
-_DAMAGED = (zipfile.BadZipFile, zlib.error, EOFError, OSError)
+def _check_entries(path, z: zipfile.ZipFile) -> None:
+    """Refuse, before reading any, entries that repeat a name, are encrypted or packed by
+    a method other than store or deflate, or would unpack into more than the limits."""
+    infos = z.infolist()
+    names = [i.filename for i in infos]
+    if len(set(names)) != len(names):
+        twice = sorted({n for n in names if names.count(n) > 1})
+        _refuse(path, f"archive entries {twice} appear more than once")
+    total = 0
+    for i in infos:
+        if i.flag_bits & 0x1:
+            _refuse(path, f"entry {i.filename!r} is encrypted")
+        if i.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+            _refuse(path, f"entry {i.filename!r} is packed by zip method {i.compress_type}; a checkpoint's are "
+                          "stored (or deflated)")
+        if i.filename == MANIFEST and i.file_size > MAX_MANIFEST_BYTES:
+            _refuse(path, f"{MANIFEST} would unpack to {i.file_size} bytes, more than {MAX_MANIFEST_BYTES}")
+        total += i.file_size
+    if total > MAX_ARRAY_BYTES + MAX_MANIFEST_BYTES:
+        _refuse(path, f"the archive would unpack to {total} bytes, more than a checkpoint may hold "
+                      f"({MAX_ARRAY_BYTES + MAX_MANIFEST_BYTES})")
+
+
+#: What reading a damaged zip entry raises (a bad CRC, a truncated or corrupt entry, an
+#: entry whose packing zipfile cannot undo).
+_DAMAGED = (zipfile.BadZipFile, zlib.error, lzma.LZMAError, EOFError, OSError, RuntimeError, NotImplementedError)
 
 
 def _manifest(path, z) -> dict:
     try:
         m = json.loads(z.read(MANIFEST).decode())
+    except RecursionError:        # a RuntimeError, so before _DAMAGED
+        _refuse(path, f"{MANIFEST} nests deeper than a manifest does")
     except _DAMAGED as e:
         _refuse(path, f"a damaged checkpoint: {MANIFEST} cannot be read ({e})")
     except KeyError:
@@ -172,18 +215,34 @@ def read_checkpoint(path, kind: str | None = None) -> tuple[dict, dict]:
             _refuse(path, f"archive entries differ from the manifest (extra {extra}, missing {missing})")
         arrays = {}
         for name, s in spec.items():
-            if not isinstance(s, dict) or s.get("dtype") not in DTYPES or not isinstance(s.get("shape"), list):
+            if (not isinstance(s, dict) or s.get("dtype") not in DTYPES or not isinstance(s.get("shape"), list)
+                    or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in s["shape"])):
                 _refuse(path, f"array {name!r}: bad entry in the manifest ({s!r})")
             try:
                 with z.open(f"{name}.npy") as fh:
+                    # the header first: its dtype and shape must be the manifest's before any data is read
+                    version = np.lib.format.read_magic(fh)
+                    if version not in ((1, 0), (2, 0)):
+                        _refuse(path, f"array {name!r}: .npy format version {version}; a checkpoint's are 1.0 or 2.0")
+                    header = np.lib.format.read_array_header_1_0 if version == (1, 0) \
+                        else np.lib.format.read_array_header_2_0
+                    shape, _, dtype = header(fh)
+                    if dtype.hasobject:
+                        _refuse(path, f"array {name!r} cannot be read without pickle (it holds Python objects)")
+                    if dtype.name != s["dtype"] or list(shape) != s["shape"]:
+                        _refuse(path, f"array {name!r} is {dtype.name} {list(shape)}, the manifest says "
+                                      f"{s['dtype']} {s['shape']}")
+                    if math.prod(shape) * dtype.itemsize > z.getinfo(f"{name}.npy").file_size:
+                        _refuse(path, f"array {name!r}: the manifest's {s['dtype']} {s['shape']} is more than "
+                                      "its entry holds")
+                with z.open(f"{name}.npy") as fh:
                     a = np.lib.format.read_array(fh, allow_pickle=False)
+            except CheckpointError:
+                raise
             except ValueError as e:
                 _refuse(path, f"array {name!r} cannot be read without pickle ({e})")
             except _DAMAGED as e:
                 _refuse(path, f"a damaged checkpoint: array {name!r} cannot be read ({e})")
-            if a.dtype.name != s["dtype"] or list(a.shape) != s["shape"]:
-                _refuse(path, f"array {name!r} is {a.dtype.name} {list(a.shape)}, the manifest says "
-                              f"{s['dtype']} {s['shape']}")
             arrays[name] = a
     return m, arrays
 
@@ -234,7 +293,8 @@ def rebuild(cls, manifest: dict, arrays: dict, path):
     except CheckpointError:
         raise
     except (TypeError, ValueError, KeyError, IndexError, AttributeError) as e:
-        _refuse(path, f"{MANIFEST} does not describe a detector of kind {manifest.get('kind')!r} ({type(e).__name__}: {e})")
+        why = " ".join(str(e).split())
+        _refuse(path, f"{MANIFEST} does not describe a detector of kind {manifest.get('kind')!r} ({type(e).__name__}: {why})")
 
 
 def load_any(path):

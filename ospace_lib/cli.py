@@ -342,6 +342,7 @@ def _slices_joined(argv) -> list:
 
 
 def main(argv=None) -> int:
+    from .checkpoint import CheckpointError
     from .datasets import DatasetError
     from .fetch import FetchError
     from .model import MobileNetWeightsError
@@ -352,7 +353,7 @@ def main(argv=None) -> int:
         # a warning is one line, "warning: ...", not the library's source line that raised it
         warnings.showwarning = lambda message, category, *_a, **_k: print(
             f"warning: {message}", file=sys.stderr)
-        return _run(args, DatasetError, FetchError, PredictionError, MobileNetWeightsError)
+        return _run(args, DatasetError, FetchError, PredictionError, MobileNetWeightsError, CheckpointError)
 
 
 def _run(args, *mine) -> int:

@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import itertools
+import numbers
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -135,6 +136,17 @@ class Decoder:
     min_dist: float = 1.0
     max_dist: float = 1.0
     refine: bool = True
+
+    def __post_init__(self):
+        for name, low, strict in (("stride", 0.0, True), ("threshold", -np.inf, False), ("min_dist", 0.0, False),
+                                  ("max_dist", 0.0, True)):
+            v = getattr(self, name)
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) or not np.isfinite(v) \
+                    or v < low or (strict and v == low):
+                need = "a finite number" if low == -np.inf else f"a finite number {'>' if strict else '>='} {low:g}"
+                raise ValueError(f"decoder {name} must be {need}, got {v!r}")
+        if not isinstance(self.refine, (bool, np.bool_)):
+            raise ValueError(f"decoder refine must be True or False, got {self.refine!r}")
 
     def candidates(self, hm) -> tuple[np.ndarray, np.ndarray]:
         c, s = find_peaks(hm, self.grid, self.threshold, self.refine)

@@ -35,6 +35,11 @@ CHECKPOINT_KIND = "ospace-heatmap"
 #: or a room's edge: one cell, so that a slice of the recording whose extent was drawn
 #: round its own people, or someone at the edge of the observed floor, passes.
 ROOM_MARGIN = 0.5
+#: Bounds a checkpoint's manifest must keep (its network's weights, the scene's person
+#: slots), checked before anything is built from it: a few bytes of manifest must not
+#: allocate gigabytes. The committed anyroom network has about 2.7 million weights.
+MAX_WEIGHTS = 100_000_000
+MAX_SLOTS = 4096
 _ORIGINAL = (False, False)
 
 
@@ -283,13 +288,33 @@ class GroupDetector(Detector):
         require(path, m, ("net_config", "grid", "room_encoder", "D", "stride", "decoders", "config", "history",
                           "max_people"))
         for k, a in arrays.items():
-            if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+            if a.dtype.kind != "f":     # weights, normalisation, room vectors: all real numbers
+                raise CheckpointError(f"{path}: array {k!r} is {a.dtype.name}; a heatmap checkpoint holds floats")
+            if not np.all(np.isfinite(a)):
                 raise CheckpointError(f"{path}: array {k!r} has values that are not finite")
+        for k in ("normalizer/mean", "normalizer/std"):
+            if k in arrays and arrays[k].shape != (2,):
+                raise CheckpointError(f"{path}: array {k!r} must hold one number for x and one for y, "
+                                      f"got shape {arrays[k].shape}")
         if "normalizer/std" in arrays and not np.all(arrays["normalizer/std"] > 0):
             raise CheckpointError(f"{path}: array 'normalizer/std' must be positive (it divides the inputs)")
         mp = m["max_people"]
-        if isinstance(mp, bool) or not isinstance(mp, int) or mp < 1:
-            raise CheckpointError(f"{path}: max_people must be a whole number of at least 1, got {mp!r}")
+        if isinstance(mp, bool) or not isinstance(mp, int) or not 1 <= mp <= MAX_SLOTS:
+            raise CheckpointError(f"{path}: max_people must be a whole number from 1 to {MAX_SLOTS}, got {mp!r}")
+        nc = m["net_config"]
+        if isinstance(nc, dict):      # bounded before the network is built: a manifest must not allocate gigabytes
+            sizes = [nc.get("n_cells"), nc.get("hidden"), nc.get("room_dim", 0),
+                     *(nc.get("widths") if isinstance(nc.get("widths"), list) else [None])]
+            if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in sizes):
+                raise CheckpointError(f"{path}: net_config's n_cells, hidden, room_dim and widths must be whole "
+                                      f"numbers, got {nc!r}")
+            n_cells, hidden, room_dim, *widths = sizes
+            layers = [nc.get("in_features", 18) if isinstance(nc.get("in_features"), int) else 0, *widths]
+            weights = (sum(a * b for a, b in zip(layers, layers[1:])) + (layers[-1] + room_dim) * hidden
+                       + hidden * n_cells)
+            if weights > MAX_WEIGHTS:
+                raise CheckpointError(f"{path}: net_config describes a network of about {weights:.3g} weights, more "
+                                      f"than a checkpoint may ({MAX_WEIGHTS:.3g}); got {nc!r}")
         for k in ("D", "stride"):
             v = m[k]
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < float("inf"):
@@ -298,12 +323,15 @@ class GroupDetector(Detector):
             if not isinstance(m[k], dict):
                 raise CheckpointError(f"{path}: {k} must be a mapping, got {type(m[k]).__name__}")
         try:
-            nc = dict(m["net_config"])
+            nc = dict(nc)
             net = OSpaceNet(**{**nc, "widths": tuple(nc["widths"])})
             state = {k[4:]: torch.from_numpy(np.array(v)) for k, v in arrays.items() if k.startswith("net/")}
             net.load_state_dict(state, strict=True)
             net.eval()
             grid = Grid(tuple(m["grid"]["extent"]), m["grid"]["cell"])
+            if grid.n_cells != nc["n_cells"]:
+                raise ValueError(f"the grid {m['grid']} has {grid.n_cells} cells, the network's heatmap "
+                                 f"{nc['n_cells']}")
             enc = None
             if m["room_encoder"] is not None:
                 enc = RoomEncoder.from_state({**m["room_encoder"], **{k: arrays[f"room_encoder/{k}"]
@@ -313,7 +341,8 @@ class GroupDetector(Detector):
             norm = Normalizer(mean=arrays["normalizer/mean"], std=arrays["normalizer/std"])
             decoders = {T: Decoder(grid=grid, **p) for T, p in m["decoders"].items()}
         except (KeyError, TypeError, ValueError, RuntimeError) as e:
-            raise CheckpointError(f"{path}: not a consistent heatmap checkpoint ({type(e).__name__}: {e})") from None
+            why = " ".join(str(e).split())     # torch's state-dict messages span lines; an error is one
+            raise CheckpointError(f"{path}: not a consistent heatmap checkpoint ({type(e).__name__}: {why})") from None
         if not decoders or not set(decoders) <= set(T_KEYS):
             raise CheckpointError(f"{path}: decoders must be tuned for some of {T_KEYS}, got {sorted(decoders)}")
         det = cls(net=net, grid=grid, normalizer=norm, room_encoder=enc, room_vectors=vecs, D=m["D"],

@@ -3,6 +3,7 @@
 import hashlib
 import io
 import json
+import os
 import pickle
 import zipfile
 from pathlib import Path
@@ -142,6 +143,22 @@ def test_manifest_fields_of_the_wrong_type_are_refused_naming_the_file(tmp_path)
         (hm, lambda m: {**m, "D": -1}, None, "D must be a positive number"),
         (hm, None, lambda a: {**a, "normalizer/std": np.zeros_like(a["normalizer/std"])}, "must be positive"),
         (hm, None, lambda a: {**a, "net/head.0.bias": np.full_like(a["net/head.0.bias"], np.nan)}, "not finite"),
+        # fields that loaded before and then predicted nothing, or failed only at prediction
+        (aff, lambda m: {**m, "forest": {**m["forest"], "depth": 3}}, None, "the forest's depth is 3, its trees' 17"),
+        (aff, lambda m: {**m, "forest": {**m["forest"], "depth": True}}, None, "depth must be a whole number"),
+        (aff, None, lambda a: {**a, "value": a["value"].astype(np.uint8)}, r"wrong type: value \(uint8\)"),
+        (aff, None, lambda a: {**a, "feature": a["feature"] > 0}, r"wrong type: feature \(bool\)"),
+        (hm, lambda m: {**m, "decoders": {T: {**d, "threshold": float("nan")} for T, d in m["decoders"].items()}},
+         None, "decoder threshold must be a finite number"),
+        (hm, lambda m: {**m, "decoders": {T: {**d, "refine": "no"} for T, d in m["decoders"].items()}},
+         None, "decoder refine must be True or False"),
+        (hm, lambda m: {**m, "grid": {**m["grid"], "cell": m["grid"]["cell"] / 2}}, None, "cells, the network's heatmap"),
+        (hm, lambda m: {**m, "max_people": 10 ** 9}, None, "max_people must be a whole number from 1 to 4096"),
+        (hm, lambda m: {**m, "net_config": {**m["net_config"], "hidden": 200_000}}, None,
+         r"net_config describes a network of about 4.1e\+08 weights"),
+        (hm, None, lambda a: {**a, "normalizer/mean": a["normalizer/mean"][:1]}, "one number for x and one for y"),
+        (hm, None, lambda a: {**a, "net/head.0.bias": a["net/head.0.bias"].astype(np.int64)},
+         "is int64; a heatmap checkpoint holds floats"),
     ]
     for k, (src, man, arr, message) in enumerate(cases):
         path = _rewrite(src, tmp_path / f"case{k}.npz", man, arr)
@@ -164,6 +181,58 @@ def test_a_damaged_entry_is_refused_naming_the_file(tmp_path):
         bad.write_bytes(data[:at] + bytes([data[at] ^ 0xFF]) + data[at + 1:])
         with pytest.raises(CheckpointError, match=f"flip-{entry}.npz: a damaged checkpoint"):
             ospace_lib.load(bad)
+
+
+def _repack(src, dst, *, entries=None, compression=zipfile.ZIP_STORED, twice=()):
+    """``src``'s entries written again to ``dst``; ``entries`` maps a name to its new bytes."""
+    with zipfile.ZipFile(src) as z:
+        data = {n: z.read(n) for n in z.namelist()}
+    data.update(entries or {})
+    with zipfile.ZipFile(dst, "w", compression=compression) as z:
+        for n, b in data.items():
+            z.writestr(n, b)
+        for n in twice:
+            with pytest.warns(UserWarning, match="Duplicate name"):
+                z.writestr(n, data[n])
+    return dst
+
+
+def test_an_archive_is_checked_before_anything_is_unpacked(tmp_path):
+    """A few kilobytes must not unpack into gigabytes, and an entry zipfile cannot read
+    (another packing, a repeated name) is refused naming the file, never a raw error."""
+    good = ospace_lib.pretrained("affinity").save(tmp_path / "good.npz")
+    with zipfile.ZipFile(good) as z:
+        manifest = json.loads(z.read("manifest.json"))
+    padded = json.dumps({**manifest, "padding": " " * (2 << 20)}).encode()      # deflates to a few kB
+    bomb = _repack(good, tmp_path / "bomb.npz", entries={"manifest.json": padded}, compression=zipfile.ZIP_DEFLATED)
+    assert bomb.stat().st_size < 400_000
+    # an array whose header, and manifest, declare a terabyte, in a few bytes
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": "<f8", "fortran_order": False, "shape": (10 ** 11,)})
+    huge_m = {**manifest, "arrays": {**manifest["arrays"], "value": {"dtype": "float64", "shape": [10 ** 11]}}}
+    huge = _repack(good, tmp_path / "huge.npz", entries={"value.npy": buf.getvalue() + bytes(64),
+                                                         "manifest.json": json.dumps(huge_m).encode()})
+    # the header alone disagrees with the manifest: refused before its data are read
+    liar = io.BytesIO()
+    n = manifest["arrays"]["value"]["shape"][0]
+    np.lib.format.write_array_header_1_0(liar, {"descr": "<f8", "fortran_order": False, "shape": (n // 2, 2)})
+    liar = _repack(good, tmp_path / "liar.npz", entries={"value.npy": liar.getvalue() + bytes(8 * n)})
+    deep = _repack(good, tmp_path / "deep.npz", entries={"manifest.json": b"[" * 100_000 + b"]" * 100_000})
+    cases = [(bomb, r"manifest.json would unpack to 209\d{4} bytes, more than 1048576"),
+             (huge, r"array 'value': the manifest's float64 \[100000000000\] is more than its entry holds"),
+             (liar, rf"array 'value' is float64 \[{n // 2}, 2\], the manifest says float64 \[{n}\]"),
+             (deep, "manifest.json nests deeper than a manifest does"),
+             (_repack(good, tmp_path / "lzma.npz", compression=zipfile.ZIP_LZMA),
+              "entry 'manifest.json' is packed by zip method 14"),
+             (_repack(good, tmp_path / "twice.npz", twice=["manifest.json"]),
+              r"archive entries \['manifest.json'\] appear more than once")]
+    for path, message in cases:
+        with pytest.raises(CheckpointError, match=f"{path.name}: {message}"):
+            ospace_lib.load(path)
+    fifo = tmp_path / "fifo.npz"
+    os.mkfifo(fifo)
+    with pytest.raises(CheckpointError, match="fifo.npz: not a regular file"):
+        ospace_lib.load(fifo)
 
 
 def test_no_object_arrays_can_be_written(tmp_path):

@@ -338,6 +338,15 @@ class _Forest:
     def from_arrays(cls, arrays: dict, depth, baseline, n_features: int, where="") -> "_Forest":
         """The forest of a checkpoint's arrays, refused unless every index is in range and
         every child comes after its parent (a leaf points to itself), as the trees are written."""
+        kinds = {"feature": "i", "threshold": "f", "left": "i", "right": "i", "value": "f", "roots": "i"}
+        wrong = [f"{k} ({arrays[k].dtype.name})" for k, kind in kinds.items() if arrays[k].dtype.kind != kind]
+        if wrong:
+            raise ValueError(f"{where}: tree arrays of the wrong type: {', '.join(wrong)} (indices are integers, "
+                             "thresholds and values floats)")
+        if isinstance(depth, bool) or not isinstance(depth, int) or isinstance(baseline, bool) \
+                or not isinstance(baseline, (int, float)):
+            raise ValueError(f"{where}: the forest's depth must be a whole number and its baseline a number, "
+                             f"got {depth!r} and {baseline!r}")
         f = cls(*(arrays[k] for k in cls.ARRAYS), depth, baseline)
         n = len(f.feature)
         ok = (all(getattr(f, k).ndim == 1 and len(getattr(f, k)) == n for k in ("threshold", "left", "right", "value"))
@@ -348,7 +357,20 @@ class _Forest:
               and not np.any(np.isnan(f.threshold)))
         if not ok:
             raise ValueError(f"{where}: the tree arrays are inconsistent (lengths, indices or values)")
+        deepest = f._deepest()
+        if deepest != f.depth:     # the walk stops at depth: a smaller one would stop inside the trees
+            raise ValueError(f"{where}: the forest's depth is {f.depth}, its trees' {deepest}")
         return f
+
+    def _deepest(self) -> int:
+        """How many steps the deepest tree takes from its root to a leaf (at most 64)."""
+        node = np.unique(self.roots)
+        for level in range(64):
+            inner = node[self.left[node] != node]
+            if not len(inner):
+                return level
+            node = np.unique(np.concatenate([self.left[inner], self.right[inner]]))
+        return 64
 
     def predict_proba1(self, X) -> np.ndarray:
         X = np.ascontiguousarray(X, dtype=float)
