@@ -17,7 +17,9 @@ Precision and recall are averaged over frames; F1 = 2PR/(P+R) of the averages.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
+from decimal import Decimal
 from fractions import Fraction
 from typing import Sequence
 
@@ -30,20 +32,52 @@ T_CARD = Fraction(2, 3)
 T_ALL = Fraction(1)
 
 
-def _parse_T(T):
+def _snap(x) -> Fraction:
+    """A decimal threshold as the simple fraction it rounds (0.667 and 0.6667 are 2/3)."""
+    fr = Fraction(x).limit_denominator(12)
+    return fr if abs(float(fr) - float(x)) < 1e-3 else Fraction(x)
+
+
+def _parse_T(T) -> Fraction:
+    """A match threshold as an exact fraction, however it is spelled: ``"2/3"``, ``"T=2/3"``,
+    ``Fraction(2, 3)``, or a decimal near a simple fraction (``0.667``, ``"0.667"``,
+    ``np.float32(2 / 3)``), which means that fraction. Anything else: a ValueError."""
+    bad = ValueError(f"T must be a number in (1/2, 1] such as '2/3' or 1, got {T!r}")
+    if isinstance(T, (bool, np.bool_)) or T is None:
+        raise bad
     if isinstance(T, str):
+        s = T.strip()
+        s = s[2:] if s.upper().startswith("T=") else s
+        try:
+            fr = Fraction(s)
+        except (ValueError, ZeroDivisionError):
+            raise bad from None
+        return fr if "/" in s else _snap(fr)
+    if isinstance(T, (Fraction, numbers.Integral)):
         return Fraction(T)
-    if isinstance(T, float):
-        # 0.6667 and 2/3 must mean the same; keep exact fractions when close
-        fr = Fraction(T).limit_denominator(12)
-        return fr if abs(float(fr) - T) < 1e-3 else Fraction(T)
-    return Fraction(T)
+    if isinstance(T, (numbers.Real, Decimal)):
+        if not np.isfinite(float(T)):
+            raise bad
+        return _snap(T if isinstance(T, Decimal) else float(T))
+    raise bad
+
+
+def _member(m) -> int:
+    """A group member as an int: a whole number (``3``, ``3.0`` or ``"3"``, as person ids
+    may be spelled), never 1.5 or True."""
+    if type(m) is int:
+        return m
+    if isinstance(m, str) and m.strip().lstrip("+-").isdigit():
+        return int(m)
+    if isinstance(m, (bool, np.bool_)) or not isinstance(m, numbers.Real) or not np.isfinite(m) or m != int(m):
+        raise ValueError(f"person ids must be whole numbers, got {m!r}")
+    return int(m)
 
 
 def _clean(groups) -> list[frozenset]:
     out = []
     for g in groups or ():
-        s = frozenset(int(m) for m in g)
+        s = frozenset(_member(m) for m in g)
         if len(s) != len(tuple(g)):
             raise ValueError(f"group {tuple(g)} lists a person twice")
         if len(s) >= 2:

@@ -1,3 +1,6 @@
+from fractions import Fraction
+
+import numpy as np
 import pytest
 
 from ospace_lib.datasets import load_dataset
@@ -176,3 +179,23 @@ def test_pretrained_detector_finds_the_synthetic_groups(synthetic):
     for f, t in zip(ds, synthetic.annotated):
         found = [tuple(sorted(int(f.ids[p]) for p in g)) for g in detect_groups(det, f.xy, f.yaw)]
         assert sorted(found) == sorted(tuple(sorted(g)) for g in t.conversational_groups), f.timestamp
+
+
+def test_a_threshold_means_the_same_however_it_is_spelled():
+    from decimal import Decimal
+
+    true, found = [(1, 2, 3)], [(1, 2)]                 # 2 of 3: a match at 2/3, not at 1
+    for T in ("2/3", "T=2/3", "0.667", 0.667, 2 / 3, np.float32(2 / 3), Decimal("0.6667"), Fraction(2, 3)):
+        assert match_frame(true, found, T).tp == 1, T
+    for T in ("1", "T=1", 1, 1.0, np.int64(1)):
+        assert match_frame(true, found, T).tp == 0, T
+    for T in (None, True, "x", float("nan"), "0.4", [2 / 3]):
+        with pytest.raises(ValueError, match="T must be"):
+            match_frame(true, found, T)
+
+
+def test_a_fractional_id_is_refused_not_truncated():
+    assert match_frame([(1, 2, 3)], [(1.0, 2.0, "3")], 1).tp == 1   # whole numbers, however spelled
+    for bad in ((1.5, 2, 3.9), (True, 2), (1, float("nan"))):
+        with pytest.raises(ValueError, match="person ids must be whole numbers"):
+            match_frame([(1, 2, 3)], [bad], 1)
