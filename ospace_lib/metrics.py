@@ -25,6 +25,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .validation import person_id
+
 __all__ = ["T_CARD", "T_ALL", "FrameCounts", "Score", "match_frame", "f1_at", "score_frames", "score_both", "hindsight_choice"]
 
 #: The two standard tolerance thresholds.
@@ -62,22 +64,10 @@ def _parse_T(T) -> Fraction:
     raise bad
 
 
-def _member(m) -> int:
-    """A group member as an int: a whole number (``3``, ``3.0`` or ``"3"``, as person ids
-    may be spelled), never 1.5 or True."""
-    if type(m) is int:
-        return m
-    if isinstance(m, str) and m.strip().lstrip("+-").isdigit():
-        return int(m)
-    if isinstance(m, (bool, np.bool_)) or not isinstance(m, numbers.Real) or not np.isfinite(m) or m != int(m):
-        raise ValueError(f"person ids must be whole numbers, got {m!r}")
-    return int(m)
-
-
 def _clean(groups) -> list[frozenset]:
     out = []
     for g in groups or ():
-        s = frozenset(_member(m) for m in g)
+        s = frozenset(person_id(m) for m in g)
         if len(s) != len(tuple(g)):
             raise ValueError(f"group {tuple(g)} lists a person twice")
         if len(s) >= 2:

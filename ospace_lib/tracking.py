@@ -71,11 +71,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .detection import Detector, as_frames
+from .detection import Detector, as_frames, t_key
 from .neighbourhoods import components, triu_pairs
 from .groups import repeated_members
 from .validation import (ParameterError, UnitsWarning, _stacklevel_outside_library, check_ids, check_output_path,
-                         check_positions, timestamp_value, units_problems)
+                         check_positions, person_id, timestamp_value, units_problems)
 
 __all__ = ["GroupTracker", "InputAverage", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
 
@@ -228,8 +228,8 @@ class GroupTracker:
         self.k = (self.smooth // 2 + 1) if k is None else int(k)
         if self.smooth > 1 and not 1 <= self.k <= self.smooth:
             raise ParameterError(f"k must be between 1 and smooth={self.smooth}, got {k!r}", "k")
-        if not 0 < min_overlap <= 1:
-            raise ParameterError(f"min_overlap must be in (0, 1], got {min_overlap!r}", "min_overlap")
+        if isinstance(min_overlap, bool) or not isinstance(min_overlap, numbers.Real) or not 0 < min_overlap <= 1:
+            raise ParameterError(f"min_overlap must be a number in (0, 1], got {min_overlap!r}", "min_overlap")
         self.min_overlap = float(min_overlap)
         if not _whole(memory) or memory < 0:
             raise ParameterError(f"memory must be an integer >= 0, got {memory!r}", "memory")
@@ -252,8 +252,11 @@ class GroupTracker:
             raise ParameterError("calibrate and margin together are not supported: the margin holds pairs at a "
                                  "fixed cut", "calibrate")
         self.calibrate = calibrate
-        if T not in (None, "2/3", "1"):
-            raise ParameterError(f"T must be None, '2/3' or '1', got {T!r}", "T")
+        if T is not None:
+            try:
+                T = t_key(T)
+            except ValueError:
+                raise ParameterError(f"T must be None, '2/3' or '1', got {T!r}", "T") from None
         self.T = T
         self.reset()
 
@@ -302,7 +305,11 @@ class GroupTracker:
         if not all(hasattr(frame, a) for a in ("ids", "xy", "yaw")):
             raise ValueError(f"update takes a frame with ids, xy and yaw (a Frame); got {type(frame).__name__}")
         where = getattr(frame, "timestamp", None)
-        ids = self._admit(where, np.asarray(frame.ids).reshape(-1), n=np.shape(frame.xy)[0] if np.ndim(frame.xy) else None)
+        try:
+            n = np.shape(frame.xy)[0] if np.ndim(frame.xy) else None
+        except ValueError:      # ragged positions: check_positions, below, says what is wrong
+            n = None
+        ids = self._admit(where, np.asarray(frame.ids).reshape(-1), n=n)
         try:
             xy, yaw = check_positions(frame.xy, frame.yaw, check_units=False)
         except ValueError as e:
@@ -365,14 +372,22 @@ class GroupTracker:
     def observe(self, timestamp, ids, groups) -> TrackedFrame:
         """Track one frame whose groups are already known: ``ids``, everyone present
         (tracker ids), and ``groups``, sequences of those ids (say, another detector's
-        output). :meth:`update` is ``observe`` on the wrapped detector's groups."""
+        output; a group of one is someone alone). :meth:`update` is ``observe`` on the
+        wrapped detector's groups."""
         return self._observe(timestamp, self._admit(timestamp, ids), groups)
 
     def _observe(self, timestamp, ids, groups) -> TrackedFrame:
         """:meth:`observe` of a frame whose ``ids`` :meth:`_admit` has passed (each frame's
         ids are checked once, however it came in)."""
         here = set(ids)
-        groups = [tuple(sorted(int(p) for p in g)) for g in groups]
+        groups = list(groups) if hasattr(groups, "__iter__") and not isinstance(groups, (str, bytes)) else None
+        if groups is None or not all(hasattr(g, "__iter__") and not isinstance(g, (str, bytes)) for g in groups):
+            raise ValueError(f"frame {timestamp!r}: groups must be a sequence of groups of ids")
+        try:
+            groups = [tuple(sorted(person_id(p) for p in g)) for g in groups]
+        except ValueError as e:
+            raise ValueError(f"frame {timestamp!r}: {e}") from None
+        groups = [g for g in groups if len(g) >= 2]      # a group of one is someone alone
         for g in groups:
             if not set(g) <= here:
                 raise ValueError(f"frame {timestamp!r}: group {list(g)} has people not in the frame's ids")

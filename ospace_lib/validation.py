@@ -27,7 +27,7 @@ import numpy as np
 __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
            "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "DEG_FRACTIONAL_SHARE", "DEG_FRACTIONAL_SUSPECT", "check_extent", "check_points", "check_positive",
            "check_image_size", "timestamp_value", "check_output_path", "check_annotated", "ParameterError",
-           "check_groups"]
+           "check_groups", "person_id"]
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
 #: distance to their nearest neighbour) is above this many metres look like centimetres.
@@ -366,6 +366,19 @@ def check_ids(ids, n: int | None = None) -> np.ndarray:
     if n is not None and len(out) != n:
         raise ValueError(f"{len(out)} ids for {n} people")
     return out
+
+
+def person_id(m) -> int:
+    """One person id as an int: a whole number (``3``, ``3.0`` or ``"3"``, as ids may be
+    spelled), never 1.5 or True. :func:`check_ids` does the same for a frame's array of
+    ids; this is the quick one for a group's members."""
+    if type(m) is int:
+        return m
+    if isinstance(m, str) and m.strip().lstrip("+-").isdigit():
+        return int(m)
+    if isinstance(m, (bool, np.bool_)) or not isinstance(m, numbers.Real) or not np.isfinite(m) or m != int(m):
+        raise ValueError(f"person ids must be whole numbers, got {m!r}")
+    return int(m)
 
 
 def check_groups(groups) -> tuple:

@@ -495,3 +495,26 @@ def test_a_bad_parameter_names_itself():
         with pytest.raises(ParameterError) as e:
             GroupTracker(det, **kw)
         assert e.value.parameter == name and isinstance(e.value, ValueError), kw
+
+
+def test_observe_refuses_fractional_ids_and_takes_a_group_of_one_as_someone_alone():
+    tr = GroupTracker(GCFF(stride=0.7, mdl=3.0))
+    fr = tr.observe(1, [1, 2, 3], [(1,), (2, 3)])
+    assert [g.members for g in fr.groups] == [(2, 3)]
+    for groups, message in (([(1.5, 2)], "person ids must be whole numbers, got 1.5"),
+                            (5, "groups must be a sequence of groups of ids"), (["ab"], "groups must be a sequence")):
+        with pytest.raises(ValueError, match=f"frame 2: {message}"):
+            tr.observe(2, [1, 2, 3], groups)
+    assert [g.members for g in tr.observe(3, [1, 2, 3], iter([[1.0, "2"]])).groups] == [(1, 2)]
+
+
+def test_update_names_the_frame_of_ragged_positions_and_takes_t_as_the_detectors_do():
+    tr = GroupTracker(GCFF(stride=0.7, mdl=3.0), T="T=1")
+    assert tr.T == "1" and GroupTracker(GCFF(stride=0.7, mdl=3.0), T=2 / 3).T == "2/3"
+
+    class Ragged:
+        timestamp, ids, yaw = 4, [1, 2, 3], [0.0, 0.0, 0.0]
+        xy = [[0.0, 0.0], [1.0], [0.0, 1.0]]
+
+    with pytest.raises(ValueError, match="^frame 4: "):
+        tr.update(Ragged())
