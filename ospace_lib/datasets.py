@@ -462,6 +462,9 @@ def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
         a = np.asarray(cell)
         if a.size == 0:
             a = np.zeros((0, 4))
+        if a.dtype.kind in "cb":          # astype would drop an imaginary part, or read True as 1
+            raise DatasetError(f"{fpath}: {where}: features are {'complex' if a.dtype.kind == 'c' else 'boolean'} "
+                               "values, not real numbers")
         try:
             a = a.astype(float)
         except (TypeError, ValueError):
@@ -481,6 +484,7 @@ def _load_gcff(folder: Path, name: str, annotated_only: bool) -> Dataset:
     _check_some_frames(frames, fpath, gpath, len(feats), annotated_only)
     units.warn()
     _warn_if_metres(fpath, frames)
+    frames.sort(key=lambda f: f.timestamp)   # time order, as the text files' frames (timestamps are distinct)
 
     stride = mdl = None
     spath = folder / "settings_gc.mat"

@@ -172,6 +172,24 @@ def test_bad_gcff_frames_name_file_and_frame(tmp_path, bad, match):
     assert "features.mat" in str(e.value) and "frame 2" in str(e.value)
 
 
+def test_gcff_frames_out_of_time_order_load_in_time_order(tmp_path):
+    """As the text files' frames are: a split in time order must not follow the file's."""
+    other = [[1, 100, 100, 0.0], [2, 200, 100, np.pi]]
+    d = _gcff(tmp_path, [GOOD, other, GOOD], [[[1, 2]], [[1, 2]], [[1, 2, 3]]], ts=[12, 10, 11], gts=[12, 10, 11])
+    ds = load_dataset(d)
+    assert [f.timestamp for f in ds] == [10, 11, 12] and ds[0].n_people == 2 and ds[1].groups == ((1, 2, 3),)
+
+
+def test_complex_gcff_features_are_refused_not_cut_to_their_real_part(tmp_path):
+    d = _gcff(tmp_path, [GOOD, GOOD], [[[1, 2]], [[1, 2]]])
+    for values, word in ((np.asarray(GOOD, dtype=complex) + [0, 0, 0, 2j], "complex"),):
+        feats = np.empty((1, 2), dtype=object)
+        feats[0, 0], feats[0, 1] = np.asarray(GOOD, dtype=float), values
+        sio.savemat(d / "features.mat", {"features": feats, "timestamp": np.array([[1, 2]])})
+        with pytest.raises(DatasetError, match=rf"features.mat: frame 2 \(timestamp 2\): features are {word} values"):
+            load_dataset(d)
+
+
 def test_gt_timestamp_without_features(tmp_path):
     d = _gcff(tmp_path, [GOOD], [[[1, 2]], [[1, 2]]], gts=[1, 7])
     with pytest.raises(DatasetError, match=r"groundtruth.mat: annotated frame 2 \(timestamp 7\): no features"):
