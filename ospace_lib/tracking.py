@@ -568,19 +568,34 @@ def add_parser(sub) -> None:
                    help="frames a missing group keeps its id before it is dissolved (0: none)")
     t.add_argument("--annotated-only", action="store_true", help="only the annotated frames (default: every frame)")
     t.add_argument("--method", default="affinity",
-                   help="gcff (the dataset's published setting), or a pretrained name or checkpoint (default: affinity)")
+                   help="gcff (the dataset's published setting, or --stride and --mdl), or a pretrained name or "
+                        "checkpoint (default: affinity)")
+    t.add_argument("--stride", type=float, default=None, help="gcff: o-space stride in metres")
+    t.add_argument("--mdl", type=float, default=None, help="gcff: label cost in square metres")
     t.add_argument("--tuned-for", choices=["2/3", "1"], default=None, help="decisions tuned for this T")
     t.add_argument("--angle", choices=["head", "body"], default="head", help="SALSA: which orientation")
     t.set_defaults(func=cmd_track)
 
 
-def _detector(method, ds):
+def _detector(method, ds, stride=None, mdl=None):
+    from .datasets import DatasetError
+
     if method == "gcff":
         from .baselines.gcff import GCFF
+        from .reference import FIXED_GCFF
 
-        if ds.stride is None or ds.mdl is None:
-            raise ValueError(f"{ds.name} has no published GCFF parameters; use --method affinity")
-        return GCFF(stride=ds.stride, mdl=ds.mdl)
+        stride = ds.stride if stride is None else stride
+        mdl = ds.mdl if mdl is None else mdl
+        if stride is None or mdl is None:
+            raise DatasetError(f"{ds.name} has no published GCFF parameters (settings_gc.mat); give --stride and "
+                               f"--mdl (in a new room, say Cocktail Party's --stride {FIXED_GCFF['stride']} --mdl "
+                               f"{FIXED_GCFF['mdl']}), or use --method affinity")
+        try:
+            return GCFF(stride=stride, mdl=mdl)
+        except ValueError as e:
+            raise DatasetError(f"--stride/--mdl: {e}") from None
+    if stride is not None or mdl is not None:
+        raise DatasetError(f"--stride and --mdl set GCFF's parameters; --method {method} has none")
     from .registry import load_name_or_file
 
     return load_name_or_file(method)
@@ -604,7 +619,7 @@ def cmd_track(args) -> None:
     from .datasets import DatasetError, load_dataset
 
     ds = load_dataset(args.data, annotated_only=args.annotated_only, angle=args.angle)
-    det = _detector(args.method, ds)
+    det = _detector(args.method, ds, args.stride, args.mdl)
     if hasattr(det, "check_room"):     # a detector of one room's coordinates: the recording's room
         try:
             det.check_room(ds.extent)

@@ -174,9 +174,9 @@ def test_a_neighbourhood_too_large_to_solve_is_refused_and_its_frame_named(affin
     biggest = max(np.bincount(neighbourhoods(xy, yaw, reach=G.REACH_FACTOR * np.sqrt(3.0), stride=0.7)))
     monkeypatch.setattr(G, "MAX_NEIGHBOURHOOD", biggest - 1)
     frame = Frame(timestamp=7, ids=np.arange(150), xy=xy, yaw=yaw)
-    for det in (GCFF(0.7, 3.0), affinity):
-        with pytest.raises(ValueError, match=rf"^the frame at timestamp 7: \d+ of the frame's 150 people stand in "
-                                             rf"one neighbourhood .* at most {biggest - 1}: give the frame in parts"):
+    for det, lead in ((GCFF(0.7, 3.0), ""), (affinity, "the pair detector's GCFF features: ")):
+        with pytest.raises(ValueError, match=rf"^the frame at timestamp 7: {lead}\d+ of the frame's 150 people stand "
+                                             rf"in one neighbourhood .* at most {biggest - 1}: give the frame in parts"):
             det.predict_frames([frame])
     monkeypatch.setattr(G, "MAX_NEIGHBOURHOOD", biggest)
     assert np.array_equal(GCFF(0.7, 3.0).partition(xy, yaw), lab)

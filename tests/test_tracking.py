@@ -518,3 +518,18 @@ def test_update_names_the_frame_of_ragged_positions_and_takes_t_as_the_detectors
 
     with pytest.raises(ValueError, match="^frame 4: "):
         tr.update(Ragged())
+
+
+def test_track_takes_gcffs_setting_where_the_recording_has_none(synthetic, tmp_path, capsys):
+    from ospace_lib.datasets import load_dataset
+    from ospace_lib.tracking import track_records
+
+    out = tmp_path / "t.jsonl"
+    assert main(["track", "--data", str(synthetic.dsutils), "--out", str(out), "--method", "gcff"]) == 2
+    assert "has no published GCFF parameters (settings_gc.mat); give --stride and --mdl" in capsys.readouterr().err
+    assert main(["track", "--data", str(synthetic.dsutils), "--out", str(out), "--method", "gcff",
+                 "--stride", "0.7", "--mdl", "3.0"]) == 0
+    want = track_records(GCFF(stride=0.7, mdl=3.0), load_dataset(synthetic.dsutils, annotated_only=False).frames)
+    assert [json.loads(x) for x in out.read_text().splitlines()] == json.loads(json.dumps(want))
+    assert main(["track", "--data", str(synthetic.dsutils), "--out", str(out), "--stride", "0.7"]) == 2
+    assert "--method affinity has none" in capsys.readouterr().err

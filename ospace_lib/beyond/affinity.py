@@ -137,7 +137,10 @@ def _gcff_labels(xy, yaw, grid: tuple, gcff_iter: int) -> list:
     the partitions of :meth:`GCFF.partition <ospace_lib.baselines.gcff.GCFF.partition>`)."""
     if len(xy) < 2 or not grid:
         return [np.zeros(len(xy), dtype=np.int64) for _ in grid]
-    return _split_segments(xy, yaw, grid, gcff_iter)
+    try:
+        return _split_segments(xy, yaw, grid, gcff_iter)
+    except ValueError as e:     # a crowd too dense for one of the settings the features hold
+        raise ValueError(f"the pair detector's GCFF features: {e}") from None
 
 
 def _pair_rows(xy, yaw, i, j, rank_ij, rank_ji, nearest, P, labels) -> np.ndarray:
