@@ -645,13 +645,15 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
 
 
 def _num(tok: str):
-    """A timestamp token as a number when it is one exactly, else the string."""
+    """A timestamp token as a number when a number holds it exactly (an int, or a float
+    that reads back as the same decimal), else the string as the file spells it: two
+    timestamps that differ past a float's 17 digits must stay two."""
     try:
-        v = int(tok)
-        return v
+        return int(tok)
     except ValueError:
         pass
-    return float(tok)
+    v = float(tok)
+    return v if Decimal(repr(v)) == Decimal(tok) else tok
 
 
 # --------------------------------------------------------------------------------------

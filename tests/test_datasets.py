@@ -268,6 +268,22 @@ def test_dsutils_small_and_padding(tmp_path):
     assert ds[1].yaw[0] == pytest.approx(7.25 - 2 * np.pi)  # 7.25, not 7: a whole 7 would look like degrees
 
 
+def test_timestamps_finer_than_a_float_stay_as_the_file_spells_them(tmp_path):
+    """Two timestamps that differ past a float's digits are two frames, and a prediction
+    file written from them matches each back."""
+    from ospace_lib.predictions import read_predictions, score_prediction_file, write_predictions
+
+    a, b = "1699999999.1234567891", "1699999999.1234567892"
+    d = _ds(tmp_path, f"{a} ID_001 1 2 0.5 ID_002 2 2 3.5\n{b} ID_001 1 2 0.5 ID_002 2 2 3.5\n"
+                      f"1699999999.5 ID_001 1 2 0.5\n", f"{a} < ID_001 ID_002 >\n{b} < ID_001 > < ID_002 >\n"
+                                                         f"1699999999.5 < ID_001 >\n")
+    ds = load_dataset(d)
+    assert [f.timestamp for f in ds] == [a, b, 1699999999.5]
+    pred = write_predictions(tmp_path / "p.jsonl", ds.frames, [[(1, 2)], [], []])
+    assert len(read_predictions(pred)) == 3
+    assert score_prediction_file(ds, pred)["T=1"]["f1"] == 1.0
+
+
 def test_a_byte_order_mark_is_not_part_of_the_first_timestamp(tmp_path):
     # Windows editors save UTF-8 with a BOM; it was read as part of '1.0' ("not a number")
     d = _ds(tmp_path, "\ufeff1.0 ID_001 1 2 0.5 ID_002 2 2 3.5\n", "\ufeff1.0 < ID_001 ID_002 >\n")
