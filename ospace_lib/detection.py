@@ -260,6 +260,8 @@ def as_frames(frames) -> list:
                          "give [frame], or predict(frame.xy, frame.yaw) for its Detection")
     if hasattr(frames, "frames"):
         frames = frames.frames
+    if isinstance(frames, (str, bytes)) or not hasattr(frames, "__iter__"):
+        raise ValueError(f"this takes a sequence of frames (a Dataset or a list of them), got {type(frames).__name__}")
     out = []
     for k, f in enumerate(frames):
         if isinstance(f, Frame):

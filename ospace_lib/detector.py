@@ -287,6 +287,11 @@ class GroupDetector(Detector):
         """The detector of a checkpoint's manifest and arrays (as :func:`read_checkpoint` returns them)."""
         require(path, m, ("net_config", "grid", "room_encoder", "D", "stride", "decoders", "config", "history",
                           "max_people"))
+        known = {"normalizer/mean", "normalizer/std", *(f"room_vector/{flip_name(fl)}" for fl in FLIPS),
+                 *(f"room_encoder/{k}" for k in ("mean", "components", "scale"))}
+        unknown = sorted(k for k in arrays if k not in known and not k.startswith("net/"))
+        if unknown:
+            raise CheckpointError(f"{path}: arrays {unknown} are not part of a heatmap detector")
         for k, a in arrays.items():
             if a.dtype.kind != "f":     # weights, normalisation, room vectors: all real numbers
                 raise CheckpointError(f"{path}: array {k!r} is {a.dtype.name}; a heatmap checkpoint holds floats")

@@ -51,6 +51,8 @@ def write_predictions(path, frames: Sequence, groups: Sequence[Sequence[Sequence
 def read_predictions(path) -> dict:
     """Read a prediction file into ``{timestamp key: [group tuples]}``."""
     path = Path(path)
+    if path.is_dir():
+        raise PredictionError(f"{path}: is a folder; give the prediction file (.jsonl) itself")
     if not path.is_file():
         raise PredictionError(f"{path}: prediction file not found")
     out = {}

@@ -159,6 +159,8 @@ def test_manifest_fields_of_the_wrong_type_are_refused_naming_the_file(tmp_path)
         (hm, None, lambda a: {**a, "normalizer/mean": a["normalizer/mean"][:1]}, "one number for x and one for y"),
         (hm, None, lambda a: {**a, "net/head.0.bias": a["net/head.0.bias"].astype(np.int64)},
          "is int64; a heatmap checkpoint holds floats"),
+        (hm, None, lambda a: {**a, "room_vector/none": np.zeros(3, np.float32)},
+         r"arrays \['room_vector/none'\] are not part of a heatmap detector"),
     ]
     for k, (src, man, arr, message) in enumerate(cases):
         path = _rewrite(src, tmp_path / f"case{k}.npz", man, arr)

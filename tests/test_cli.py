@@ -355,3 +355,8 @@ def test_train_covers_the_people_a_field_of_view_misses(load_named, tmp_path, ca
     assert main(["predict", "--data", "CocktailParty", "--method", "model", "--model", str(model),
                  "--out", str(tmp_path / "cp.jsonl")]) == 2
     assert "this detector was trained for the room" in capsys.readouterr().err
+
+
+def test_score_says_a_folder_is_not_a_prediction_file(synthetic, tmp_path, capsys):
+    assert main(["score", "--data", str(synthetic.gcff), "--pred", str(tmp_path)]) == 2
+    assert "is a folder; give the prediction file (.jsonl) itself" in capsys.readouterr().err

@@ -244,3 +244,9 @@ def test_detection_checks_itself():
     assert d.id_groups([7, 3, 5]) == [(3, 5)]
     with pytest.warns(DeprecationWarning, match="attributes"):
         assert d["groups"] == [[1, 2]] and d["heatmap"].shape == (2, 2)
+
+
+def test_a_sequence_of_frames_is_asked_for_by_name():
+    for bad in (None, 5, "frames"):
+        with pytest.raises(ValueError, match="this takes a sequence of frames"):
+            GCFF(stride=0.7, mdl=3.0).predict_frames(bad)

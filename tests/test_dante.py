@@ -217,6 +217,7 @@ HOSTILE = [
     ("dtype", None, lambda a: a.update({"net.out.bias": a["net.out.bias"].astype(np.float64)}), "float32"),
     ("nan", None, lambda a: a["net.out.weight"].__setitem__((0, 0), np.nan), "not finite"),
     ("variance", None, lambda a: a["net.dyad.2.running_var"].__setitem__(0, -1.0), "positive"),
+    ("history", lambda m: _set(m, "history", [1]), None, "history must be a mapping, got list"),
 ]
 
 

@@ -1,6 +1,7 @@
 """GCFF baseline: published scores on real data, hand-made scenes, input checks."""
 
 import functools
+import warnings
 
 import numpy as np
 import pytest
@@ -331,3 +332,13 @@ def test_old_names_warn_and_still_answer():
     for xy_only in (None, xy, np.zeros((2, 2))):
         with pytest.raises(ValueError, match="needs positions"):
             MODEL.predict(xy_only, None)
+
+
+def test_a_setting_in_centimetres_is_named():
+    from ospace_lib.validation import UnitsWarning
+
+    with pytest.warns(UnitsWarning, match=r"GCFF\(stride=70, mdl=30000\) looks like centimetres"):
+        GCFF(stride=70, mdl=30000)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        GCFF(stride=0.7, mdl=3.0)

@@ -855,6 +855,8 @@ class DanteDetector(Detector):
         det.net_ = net
         det.thresholds_ = thresholds
         det.T = manifest.get("T", "2/3")
+        if not isinstance(manifest["history"], dict):
+            raise CheckpointError(f"{path}: history must be a mapping, got {type(manifest['history']).__name__}")
         det.history = manifest["history"]
         return det
 

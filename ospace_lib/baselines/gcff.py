@@ -84,7 +84,7 @@ import warnings
 import numpy as np
 
 from .._compiled import speedups
-from ..validation import check_positions, frame_positions, naming_frame
+from ..validation import UnitsWarning, _stacklevel_outside_library, check_positions, frame_positions, naming_frame
 from ..detection import Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 
@@ -145,6 +145,13 @@ def _positive_finite(name, v, allow_zero=False):
 # the model
 
 
+#: A stride (m) or label cost (m²) above these looks like centimetres: an o-space lies
+#: within a metre or so of its members, and the published settings are 0.2-0.7 m and
+#: 0.7-3 m².
+CM_SUSPECT_STRIDE = 5.0
+CM_SUSPECT_MDL = 100.0
+
+
 class GCFF(Detector):
     """Graph-cuts f-formation detector (Setti et al. 2015), a faithful port.
 
@@ -188,6 +195,10 @@ class GCFF(Detector):
                  split: bool = True):
         self.stride = _positive_finite("stride", stride, allow_zero=True)
         self.mdl = _positive_finite("mdl", mdl)
+        if self.stride > CM_SUSPECT_STRIDE or self.mdl > CM_SUSPECT_MDL:
+            warnings.warn(f"GCFF(stride={self.stride:g}, mdl={self.mdl:g}) looks like centimetres: stride is in "
+                          f"metres and mdl in square metres (Cocktail Party's: 0.7 and 3.0); divide by 100 and "
+                          "10000", UnitsWarning, stacklevel=_stacklevel_outside_library())
         if isinstance(max_iter, bool) or not isinstance(max_iter, numbers.Integral) or max_iter < 1:
             raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
         self.max_iter = int(max_iter)
