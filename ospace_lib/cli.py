@@ -183,6 +183,9 @@ def cmd_train(args):
         raise CliError(f"--split {args.split}: {e}") from None
     train = part_frames(ds, parts["train"])
     val = part_frames(ds, parts["val"])
+    if args.method == "affinity":
+        _train_affinity(args, ds, train, val)
+        return
     if args.method == "dante":
         from .baselines.dante import DanteDetector
 
@@ -218,6 +221,31 @@ def cmd_train(args):
           f"(best epoch {h['best_epoch']}); validation F1 after tuning for each T: "
           f"{h['val_f1_tuned']['2/3']:.3f} (T=2/3), {h['val_f1_tuned']['1']:.3f} (T=1); predictions use T={cfg.tune_T}'s; "
           f"wrote {args.out}")
+    _print_notes(ds)
+
+
+def _train_affinity(args, ds, train, val) -> None:
+    """``train --method affinity``: the pair detector's trees on this recording's training
+    frames, its cuts tuned on the validation frames."""
+    import time
+
+    from .beyond.affinity import AffinityDetector
+
+    if args.weighted or args.epochs is not None:
+        raise CliError(f"{'--weighted' if args.weighted else '--epochs'} is for the networks (paper, dante); the pair "
+                       "detector's trees have neither")
+    t = time.time()
+    try:
+        det = AffinityDetector(seed=args.seed).fit(train, val)
+    except ValueError as e:
+        raise CliError(f"{ds.path or ds.name}: {e}") from None
+    det.T = args.tune_T
+    det.save(args.out)
+    h, th = det.history, det.thresholds_
+    f1 = {T: h["tuning"][T][str(th[T])] for T in ("2/3", "1")}
+    print(f"trained the pair detector on {h['train_pairs']} pairs ({h['train_frames']} frames) in "
+          f"{time.time() - t:.0f} s; validation F1 at the tuned cuts: {f1['2/3']:.3f} (T=2/3, cut {th['2/3']:g}), "
+          f"{f1['1']:.3f} (T=1, cut {th['1']:g}); predictions use T={args.tune_T}'s; wrote {args.out}")
     _print_notes(ds)
 
 
@@ -294,9 +322,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--compact", action="store_true", help="one line of JSON")
     s.set_defaults(func=cmd_score)
 
-    t = sub.add_parser("train", help="train the paper's o-space heatmap model, or DANTE")
-    t.add_argument("--method", choices=["paper", "dante"], default="paper",
-                   help="paper: the o-space heatmap network (default); dante: the DANTE pair network")
+    t = sub.add_parser("train", help="train the paper's o-space heatmap model, DANTE, or the pair detector")
+    t.add_argument("--method", choices=["paper", "dante", "affinity"], default="paper",
+                   help="paper: the o-space heatmap network (default); dante: the DANTE pair network; affinity: "
+                        "the pair detector, on this recording alone")
     t.add_argument("--data", action="append", required=True, help="dataset name or folder (one)")
     t.add_argument("--split", default="seq80", help="seq80 (the paper's 80/10/10), cv5-fold<k> (ours) or "
                                                    "cv5-dante-fold<k> (DANTE's: validation around the test block)")

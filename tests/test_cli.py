@@ -360,3 +360,25 @@ def test_train_covers_the_people_a_field_of_view_misses(load_named, tmp_path, ca
 def test_score_says_a_folder_is_not_a_prediction_file(synthetic, tmp_path, capsys):
     assert main(["score", "--data", str(synthetic.gcff), "--pred", str(tmp_path)]) == 2
     assert "is a folder; give the prediction file (.jsonl) itself" in capsys.readouterr().err
+
+
+def test_train_the_pair_detector_on_ones_own_recording(load_named, tmp_path, capsys):
+    from ospace_lib.beyond.affinity import AffinityDetector
+
+    load_named("CoffeeBreak/Seq1")        # 45 annotated frames: 36 to train, 4 to tune the cuts
+
+    out = tmp_path / "pairs.npz"
+    assert main(["train", "--method", "affinity", "--data", "CoffeeBreak/Seq1", "--tune-T", "1",
+                 "--out", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "trained the pair detector on" in said and "predictions use T=1's" in said
+    det = ospace_lib.load(out)
+    assert isinstance(det, AffinityDetector) and det.T == "1" and det.history["train_frames"] > 0
+    cut = det.thresholds_["1"]
+    assert f"(T=1, cut {cut:g})" in said
+    pred = tmp_path / "p.jsonl"
+    assert main(["predict", "--method", "model", "--model", str(out), "--data", "CoffeeBreak/Seq1",
+                 "--out", str(pred)]) == 0
+    assert main(["train", "--method", "affinity", "--epochs", "3", "--data", "CoffeeBreak/Seq1",
+                 "--out", str(out)]) == 2
+    assert "--epochs is for the networks" in capsys.readouterr().err
