@@ -556,6 +556,9 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
         ts = toks[0]
         _parse_timestamp(ts, fpath, where)
         body = [t for t in toks[1:] if t != "fake"]
+        if not body:        # a timestamp alone (or padding alone): a moment with nobody in view
+            rows.append((n, ts, np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros(0)))
+            continue
         starts = [k for k, t in enumerate(body) if t.startswith("ID_")]
         if not starts or starts[0] != 0:
             raise DatasetError(f"{fpath}: {where}: expected 'timestamp ID_xxx x y theta ...'")

@@ -268,6 +268,14 @@ def test_dsutils_small_and_padding(tmp_path):
     assert ds[1].yaw[0] == pytest.approx(7.25 - 2 * np.pi)  # 7.25, not 7: a whole 7 would look like degrees
 
 
+def test_a_text_line_with_a_timestamp_alone_is_a_frame_with_nobody(tmp_path):
+    """As a .mat file's empty cell is: a robot's tracker sees an empty room now and then."""
+    d = _ds(tmp_path, "1.0 ID_001 1 2 0.5 ID_002 2 2 3.5\n2.0\n3.0 fake fake fake fake\n",
+            "1.0 < ID_001 ID_002 >\n2.0\n3.0\n")
+    ds = load_dataset(d)
+    assert [f.n_people for f in ds] == [2, 0, 0] and ds[1].groups == () and ds[1].xy.shape == (0, 2)
+
+
 def test_timestamps_finer_than_a_float_stay_as_the_file_spells_them(tmp_path):
     """Two timestamps that differ past a float's digits are two frames, and a prediction
     file written from them matches each back."""
