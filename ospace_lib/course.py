@@ -235,6 +235,8 @@ def coalesce_streams(path: Path | str) -> bool:
 ROOT = Path(__file__).resolve().parents[1]
 
 
+#: nbval's marker of a cell whose output it does not compare (the line the site leaves out).
+NBVAL_IGNORE = "# NBVAL_IGNORE_OUTPUT"
 _LESSON = re.compile(r"(?<![\w\[/])([Ll]esson (\d\d))(?![\w\]])")
 _README = re.compile(r"(?<![\w\[`])the README(?![\w\]`])")
 _CODE = re.compile(r"(```.*?```|`[^`\n]*`)", re.S)
@@ -257,7 +259,8 @@ def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
     """Lay out the site's sources in ``dest`` (made anew): ``docs/`` and the README as
     ``readme.md``, the lesson notebooks under ``lessons/`` and the report (``results.md``
     and its figures) under ``results/``. Mentions of a lesson, and of the README in the
-    pages, become links (:func:`link_names`). Returns ``dest``."""
+    pages, become links (:func:`link_names`), and nbval's markers leave the cells they lead
+    (their reasons, the comments after them, stay). Returns ``dest``."""
     root, dest = Path(root), Path(dest)
     missing = [d for d in ("docs", "notebooks") if not (root / d).is_dir()]
     if missing:
@@ -289,6 +292,9 @@ def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
             if c["cell_type"] == "markdown":
                 text = link_names(_source(c), numbered, "../readme.md" if readme.is_file() else None)
                 c["source"] = text.splitlines(keepends=True)
+            elif c["cell_type"] == "code" and _source(c).startswith(NBVAL_IGNORE):
+                # the marker is for nbval; the comment after it, which says why, is for the reader
+                c["source"] = _source(c)[len(NBVAL_IGNORE):].lstrip("\n").splitlines(keepends=True)
         (dest / "lessons" / p.name).write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
     res = dest / "results"
     res.mkdir()

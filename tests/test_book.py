@@ -112,7 +112,8 @@ def test_the_results_page_has_the_report_tables_and_figures(site):
 
 def test_mentions_of_lessons_and_of_the_readme_are_links(site):
     """The pages name each other in prose ("lesson 04", "the README"): on the site those are
-    links to the pages, and the README's links to its own sections land on a heading."""
+    links to the pages, and the README's links to its own sections land on a heading. nbval's
+    markers are for the tests, not the reader."""
     page = _parse(site / "lessons" / "05_augmentation.html")
     assert {"02_room_mapping.html", "04_ospace_heatmaps.html"} <= set(page.links)
     exp = _parse(site / "experiments.html")
@@ -120,6 +121,7 @@ def test_mentions_of_lessons_and_of_the_readme_are_links(site):
     readme = (site / "readme.html").read_text()
     inner = [h[1:] for h in _parse(site / "readme.html").links if h.startswith("#") and len(h) > 1]
     assert "benchmarks" in inner and all(f'id="{a}"' in readme for a in inner)
+    assert all("NBVAL_IGNORE_OUTPUT" not in (site / "lessons" / f"{lesson}.html").read_text() for lesson in LESSONS)
     for lesson in LESSONS:             # every link between pages lands on a page that was built
         path = site / "lessons" / f"{lesson}.html"
         for h in _parse(path).links:
