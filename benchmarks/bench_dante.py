@@ -6,9 +6,12 @@ hyper-parameters in at most 60 s on a 2-core CPU; ``predict(xy, yaw)`` on one fr
 reported (median and 90th percentile over Cocktail Party's frames, and SALSA's 18-person
 frames). The load average is printed beside the times: on a shared machine the same
 run can take several times longer, so read the seconds per epoch with it. Exits
-non-zero when the training target is missed.
+non-zero when the training target is missed. ``--crowd 100,200`` also times one frame
+of a seeded synthetic crowd of each size and the process's peak memory after it: every
+pair reads everyone else, so the cost grows as P^3 and frames past ``MAX_PEOPLE`` (250)
+are refused; no target is set.
 
-    python benchmarks/bench_dante.py [--threads N] [--data NAME] [--fold K]
+    python benchmarks/bench_dante.py [--threads N] [--data NAME] [--fold K] [--crowd SIZES]
 """
 
 import argparse
@@ -31,6 +34,7 @@ def main():
                                                           "threads; default 1, its default; 0: torch's own)")
     ap.add_argument("--data", default="dsutils/CocktailParty")
     ap.add_argument("--fold", type=int, default=1)
+    ap.add_argument("--crowd", default="", help="comma-separated crowd sizes to time one frame of (default: none)")
     args = ap.parse_args()
     threads = args.threads or None
     ds = load_dataset(args.data)
@@ -53,6 +57,17 @@ def main():
     else:
         smed, sp90 = time_frames(det, salsa.frames[::20])
         print(f"predict on SALSA ({len(salsa.frames[::20])} frames, 18 people): median {smed:.2f} ms, p90 {sp90:.2f} ms")
+    if args.crowd:
+        import resource
+
+        from ospace_lib.neighbourhoods import synthetic_crowd
+
+        for n in (int(v) for v in args.crowd.split(",")):
+            xy, yaw, _ = synthetic_crowd(n, spacing=4.0, seed=0)
+            t = time.perf_counter()
+            det.predict(xy, yaw)
+            peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
+            print(f"predict on a crowd of {n}: {time.perf_counter() - t:.1f} s, peak memory so far {peak:.2f} GB")
     ok = sec <= 60.0
     print("OK" if ok else "TARGET MISSED")
     return 0 if ok else 1

@@ -629,6 +629,9 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
             raise DatasetError(f"{gpath}: {where}: timestamp {ts} has no line in {fpath.name}")
 
     frames, notes, units = [], [], _UnitsTally(fpath)
+    # one type of timestamp a file: numbers, unless some token a float cannot hold (then every
+    # one stays as the file spells it, so that they still sort and compare with each other)
+    stamp = _num if all(not isinstance(_num(ts), str) for _, ts, *_ in rows) else str
     for n, ts, ids, xy, yaw in rows:
         groups, key = None, Decimal(ts)
         if key in groups_at:
@@ -637,7 +640,7 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
         elif annotated_only:
             continue
         units.add(f"line {n}", xy, yaw)
-        frames.append((Decimal(ts), Frame(timestamp=_num(ts), ids=ids, xy=xy, yaw=yaw, groups=groups,
+        frames.append((Decimal(ts), Frame(timestamp=stamp(ts), ids=ids, xy=xy, yaw=yaw, groups=groups,
                                         check_units=False)))
     _check_some_frames(frames, fpath, gpath, len(rows), annotated_only)
     units.warn()

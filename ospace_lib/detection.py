@@ -26,6 +26,7 @@ import numpy as np
 
 from .checkpoint import read_checkpoint, rebuild
 from .groups import labels_to_groups
+from .metrics import _parse_T
 from .validation import check_positions, frame_positions, naming_frame
 
 __all__ = ["Detection", "Detector", "T_KEYS", "t_key", "group_labels", "proposal_centres", "as_frames"]
@@ -37,25 +38,18 @@ T_KEYS = ("2/3", "1")
 def t_key(T) -> str:
     """The library's spelling of a match threshold: ``"2/3"`` or ``"1"``.
 
-    Accepts ``"2/3"``, ``"1"``, ``"T=2/3"``, ``"T=1"``, :class:`~fractions.Fraction`,
-    ``2/3`` and ``1`` as numbers.
+    Accepts every spelling the metric reads (:func:`~ospace_lib.metrics.match_frame`):
+    ``"2/3"``, ``"1"``, ``"T=2/3"``, ``"T=1"``, :class:`~fractions.Fraction`, and numbers
+    or decimal strings near 2/3 or 1 (``2 / 3``, ``0.667``, ``"0.667"``).
 
     Raises
     ------
     ValueError
-        For any other threshold (the detectors are tuned for these two only).
+        For any other threshold (the detectors are tuned for these two only), booleans included.
     """
-    v = T
-    if isinstance(v, str):
-        s = v.strip()
-        s = s[2:] if s.upper().startswith("T=") else s
-        try:
-            v = Fraction(s)
-        except (ValueError, ZeroDivisionError):
-            raise ValueError(f"T must be '2/3' or '1', got {T!r}") from None
     try:
-        f = Fraction(v).limit_denominator(1000)
-    except (TypeError, ValueError):
+        f = _parse_T(T)
+    except ValueError:
         raise ValueError(f"T must be '2/3' or '1', got {T!r}") from None
     if f == Fraction(2, 3):
         return "2/3"

@@ -84,15 +84,19 @@ class Grid:
 
 
 def extent_holding(extent, frames, margin: float = 0.5) -> tuple:
-    """The smallest ``(xmin, ymin, xmax, ymax)`` that holds ``extent`` and everyone in
-    ``frames`` with ``margin`` metres to spare: the floor a heatmap of these frames must
-    cover when a file's field of view misses some of its people."""
+    """``extent`` grown on each side where someone in ``frames`` stands outside it, to
+    ``margin`` metres past the farthest of them: the floor a heatmap of these frames must
+    cover when a file's field of view misses some of its people. Unchanged when everyone
+    stands inside it."""
     x0, y0, x1, y1 = map(float, extent)
     xy = [np.asarray(f.xy, float).reshape(-1, 2) for f in frames]
     xy = np.concatenate(xy) if xy else np.zeros((0, 2))
     if len(xy):
-        lo, hi = xy.min(0) - margin, xy.max(0) + margin
-        x0, y0, x1, y1 = min(x0, lo[0]), min(y0, lo[1]), max(x1, hi[0]), max(y1, hi[1])
+        lo, hi = xy.min(0), xy.max(0)
+        x0 = min(x0, lo[0] - margin) if lo[0] < x0 else x0
+        y0 = min(y0, lo[1] - margin) if lo[1] < y0 else y0
+        x1 = max(x1, hi[0] + margin) if hi[0] > x1 else x1
+        y1 = max(y1, hi[1] + margin) if hi[1] > y1 else y1
     return (float(x0), float(y0), float(x1), float(y1))
 
 

@@ -374,6 +374,8 @@ def person_id(m) -> int:
     ids; this is the quick one for a group's members."""
     if type(m) is int:
         return m
+    if isinstance(m, np.integer):
+        return int(m)
     if isinstance(m, str) and m.strip().lstrip("+-").isdigit():
         return int(m)
     if isinstance(m, (bool, np.bool_)) or not isinstance(m, numbers.Real) or not np.isfinite(m) or m != int(m):
@@ -384,9 +386,10 @@ def person_id(m) -> int:
 def check_groups(groups) -> tuple:
     """A frame's true groups as a tuple of tuples of int, singletons included.
 
-    Each group is one or more distinct whole-number ids (:func:`check_ids`), and no one
-    is in two groups. A member need not be among the frame's people: the published files
-    annotate a few people the tracker lost, and the metric counts them as missed.
+    Each group is distinct whole-number ids (:func:`check_ids`), and no one is in two
+    groups; an empty group holds nobody and is left out. A member need not be among the
+    frame's people: the published files annotate a few people the tracker lost, and the
+    metric counts them as missed.
     """
     if isinstance(groups, (str, bytes)) or not hasattr(groups, "__iter__"):
         raise ValueError(f"groups must be a sequence of groups of person ids, got {groups!r}")
@@ -401,8 +404,8 @@ def check_groups(groups) -> tuple:
             members = tuple(int(m) for m in check_ids(g))
         except ValueError as e:
             raise ValueError(f"group {g!r}: {e}") from None
-        if not members:
-            raise ValueError("a group with no members")
+        if not members:       # an empty row of a .mat file's groups: nobody, so nothing to keep
+            continue
         for m in members:
             if m in seen:
                 raise ValueError(f"person {m} is in two groups, {seen[m]} and {members}")

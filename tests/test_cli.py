@@ -345,6 +345,7 @@ def test_train_covers_the_people_a_field_of_view_misses(load_named, tmp_path, ca
     assert main(["train", "--data", "CoffeeBreak/Seq2", "--epochs", "1", "--out", str(model)]) == 0
     out = capsys.readouterr().out
     assert "CoffeeBreak/Seq2's extent (-1.8, 1.0, 4.8, 4.5) (FoV) misses some of its people" in out
+    assert "the heatmap covers (-2.53, -3.84, 4.8, 4.5)" in out      # grown only where people stand outside
     det = ospace_lib.load(model)
     assert all(det.grid.beyond(f.xy).max() == 0 for f in seq2.frames)
     pred = tmp_path / "seq2.jsonl"

@@ -250,3 +250,17 @@ def test_a_sequence_of_frames_is_asked_for_by_name():
     for bad in (None, 5, "frames"):
         with pytest.raises(ValueError, match="this takes a sequence of frames"):
             GCFF(stride=0.7, mdl=3.0).predict_frames(bad)
+
+
+def test_a_threshold_is_read_as_the_metric_reads_it():
+    from fractions import Fraction
+
+    from ospace_lib.detection import t_key
+
+    for T in ("2/3", "T=2/3", Fraction(2, 3), 2 / 3, 0.667, "0.667", np.float32(2 / 3)):
+        assert t_key(T) == "2/3", T
+    for T in ("1", "T=1", 1, 1.0, "0.9999"):
+        assert t_key(T) == "1", T
+    for T in (True, None, "x", 0.5, "0.75"):
+        with pytest.raises(ValueError, match="T must be '2/3' or '1'"):
+            t_key(T)

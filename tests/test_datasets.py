@@ -180,6 +180,11 @@ def test_gcff_frames_out_of_time_order_load_in_time_order(tmp_path):
     assert [f.timestamp for f in ds] == [10, 11, 12] and ds[0].n_people == 2 and ds[1].groups == ((1, 2, 3),)
 
 
+def test_an_empty_group_row_holds_nobody_and_is_left_out(tmp_path):
+    d = _gcff(tmp_path, [GOOD], [[[1, 2], [], [3]]])
+    assert load_dataset(d)[0].groups == ((1, 2), (3,))
+
+
 def test_complex_gcff_features_are_refused_not_cut_to_their_real_part(tmp_path):
     d = _gcff(tmp_path, [GOOD, GOOD], [[[1, 2]], [[1, 2]]])
     for values, word in ((np.asarray(GOOD, dtype=complex) + [0, 0, 0, 2j], "complex"),):
@@ -278,7 +283,8 @@ def test_a_text_line_with_a_timestamp_alone_is_a_frame_with_nobody(tmp_path):
 
 def test_timestamps_finer_than_a_float_stay_as_the_file_spells_them(tmp_path):
     """Two timestamps that differ past a float's digits are two frames, and a prediction
-    file written from them matches each back."""
+    file written from them matches each back. Then every timestamp of the file stays a
+    string, so that they sort and compare with each other."""
     from ospace_lib.predictions import read_predictions, score_prediction_file, write_predictions
 
     a, b = "1699999999.1234567891", "1699999999.1234567892"
@@ -286,7 +292,7 @@ def test_timestamps_finer_than_a_float_stay_as_the_file_spells_them(tmp_path):
                       f"1699999999.5 ID_001 1 2 0.5\n", f"{a} < ID_001 ID_002 >\n{b} < ID_001 > < ID_002 >\n"
                                                          f"1699999999.5 < ID_001 >\n")
     ds = load_dataset(d)
-    assert [f.timestamp for f in ds] == [a, b, 1699999999.5]
+    assert [f.timestamp for f in ds] == [a, b, "1699999999.5"]      # one type a file: they still sort
     pred = write_predictions(tmp_path / "p.jsonl", ds.frames, [[(1, 2)], [], []])
     assert len(read_predictions(pred)) == 3
     assert score_prediction_file(ds, pred)["T=1"]["f1"] == 1.0

@@ -106,7 +106,7 @@ def test_the_extent_that_holds_everyone():
         def __init__(self, xy):
             self.xy = np.asarray(xy, float)
 
-    inside = [F([[1.0, 1.0], [2.0, 2.0]])]
+    inside = [F([[1.0, 1.0], [2.0, 2.0], [4.9, 5.95]])]             # near the walls, not past them
     assert extent_holding((0.0, 0.0, 5.0, 6.0), inside) == (0.0, 0.0, 5.0, 6.0)
     got = extent_holding((0.0, 0.0, 5.0, 6.0), inside + [F([[-2.0, 3.0]]), F([[4.0, 7.25]])])
     assert got == (-2.5, 0.0, 5.0, 7.75) and all(type(v) is float for v in got)

@@ -491,6 +491,7 @@ def test_a_bad_parameter_names_itself():
     for kw, name in (({"smooth": 2.5}, "smooth"), ({"smooth": 3, "k": 4}, "k"), ({"memory": -1}, "memory"),
                      ({"margin": 1.0}, "margin"), ({"margin": 0.1}, "margin"), ({"average": True}, "average"),
                      ({"calibrate": 1}, "calibrate"), ({"calibrate": True}, "calibrate"), ({"T": "2"}, "T"),
+                     ({"T": True}, "T"),
                      ({"min_overlap": 0}, "min_overlap")):
         with pytest.raises(ParameterError) as e:
             GroupTracker(det, **kw)

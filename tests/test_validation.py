@@ -311,7 +311,7 @@ def test_a_frames_groups_are_checked_as_the_loaders_check_them():
                             (((1,), (1, 2)), "person 1 is in two groups"),
                             ((("a", "b"),), "must be integers"), (((1.5, 2),), r"whole numbers\), got \[1.5\]"),
                             (([True, 2],), "not booleans"), ((3,), "each group must be a sequence"),
-                            ("ab", "groups must be a sequence"), (((),), "a group with no members")):
+                            ("ab", "groups must be a sequence")):
         with pytest.raises(ValueError, match=r"^frame 5: .*" + message):
             Frame(timestamp=5, ids=[1, 2, 3], xy=xy, yaw=yaw, groups=groups)
-    assert check_groups([]) == ()
+    assert check_groups([]) == () and check_groups([(1, 2), ()]) == ((1, 2),)   # an empty .mat row: nobody
