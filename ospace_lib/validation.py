@@ -368,6 +368,9 @@ def check_ids(ids, n: int | None = None) -> np.ndarray:
     return out
 
 
+_INTS = frozenset({int})
+
+
 def person_id(m) -> int:
     """One person id as an int: a whole number (``3``, ``3.0`` or ``"3"``, as ids may be
     spelled), never 1.5 or True. :func:`check_ids` does the same for a frame's array of
@@ -398,12 +401,12 @@ def check_groups(groups) -> tuple:
         if isinstance(g, (str, bytes)) or not hasattr(g, "__iter__"):
             raise ValueError(f"each group must be a sequence of person ids, got {g!r}")
         g = list(g)
-        if any(isinstance(m, (bool, np.bool_)) for m in g):
-            raise ValueError(f"group {g!r}: person ids must be integers, not booleans")
         try:
-            members = tuple(int(m) for m in check_ids(g))
+            members = tuple(g) if _INTS.issuperset(map(type, g)) else tuple(person_id(m) for m in g)
         except ValueError as e:
             raise ValueError(f"group {g!r}: {e}") from None
+        if len(set(members)) != len(members):
+            raise ValueError(f"group {g!r} lists a person twice")
         if not members:       # an empty row of a .mat file's groups: nobody, so nothing to keep
             continue
         for m in members:

@@ -309,8 +309,9 @@ def test_a_frames_groups_are_checked_as_the_loaders_check_them():
     assert Frame(timestamp=5, ids=[1, 2, 3], xy=xy, yaw=yaw, groups=((1, 9),)).groups == ((1, 9),)  # a lost member
     for groups, message in ((((1, 2), (2, 3)), r"person 2 is in two groups, \(1, 2\) and \(2, 3\)"),
                             (((1,), (1, 2)), "person 1 is in two groups"),
-                            ((("a", "b"),), "must be integers"), (((1.5, 2),), r"whole numbers\), got \[1.5\]"),
-                            (([True, 2],), "not booleans"), ((3,), "each group must be a sequence"),
+                            ((("a", "b"),), "whole numbers, got 'a'"), (((1.5, 2),), r"whole numbers, got 1.5"),
+                            (([True, 2],), "whole numbers, got True"), (((1, 1),), "lists a person twice"),
+                            ((3,), "each group must be a sequence"),
                             ("ab", "groups must be a sequence")):
         with pytest.raises(ValueError, match=r"^frame 5: .*" + message):
             Frame(timestamp=5, ids=[1, 2, 3], xy=xy, yaw=yaw, groups=groups)
