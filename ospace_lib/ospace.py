@@ -93,10 +93,10 @@ def extent_holding(extent, frames, margin: float = 0.5) -> tuple:
     xy = np.concatenate(xy) if xy else np.zeros((0, 2))
     if len(xy):
         lo, hi = xy.min(0), xy.max(0)
-        x0 = min(x0, lo[0] - margin) if lo[0] < x0 else x0
-        y0 = min(y0, lo[1] - margin) if lo[1] < y0 else y0
-        x1 = max(x1, hi[0] + margin) if hi[0] > x1 else x1
-        y1 = max(y1, hi[1] + margin) if hi[1] > y1 else y1
+        x0 = lo[0] - margin if lo[0] < x0 else x0
+        y0 = lo[1] - margin if lo[1] < y0 else y0
+        x1 = hi[0] + margin if hi[0] > x1 else x1
+        y1 = hi[1] + margin if hi[1] > y1 else y1
     return (float(x0), float(y0), float(x1), float(y1))
 
 
