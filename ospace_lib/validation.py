@@ -389,7 +389,7 @@ def person_id(m) -> int:
 def check_groups(groups) -> tuple:
     """A frame's true groups as a tuple of tuples of int, singletons included.
 
-    Each group is distinct whole-number ids (:func:`check_ids`), and no one is in two
+    Each group is distinct whole-number ids (:func:`person_id`), and no one is in two
     groups; an empty group holds nobody and is left out. A member need not be among the
     frame's people: the published files annotate a few people the tracker lost, and the
     metric counts them as missed.
