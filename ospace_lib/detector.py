@@ -245,7 +245,12 @@ class GroupDetector(Detector):
     # ------------------------------------------------------------------ persistence
     def save(self, path) -> Path:
         """Write a checkpoint (:mod:`ospace_lib.checkpoint`): the network's weights and the
-        room vectors as arrays, everything else in the manifest."""
+        room vectors as arrays, everything else in the manifest. A network of more than
+        :data:`MAX_WEIGHTS` weights is refused, as loading would refuse it."""
+        n = sum(p.numel() for p in self.net.parameters())
+        if n > MAX_WEIGHTS:
+            raise ValueError(f"{path}: a network of {n:.3g} weights cannot go in a checkpoint, which holds at most "
+                             f"{MAX_WEIGHTS:.3g} (a coarser grid, or a smaller hidden layer, makes it smaller)")
         arrays = {f"net/{k}": v.detach().cpu().numpy() for k, v in self.net.state_dict().items()}
         arrays["normalizer/mean"] = np.asarray(self.normalizer.mean, np.float64)
         arrays["normalizer/std"] = np.asarray(self.normalizer.std, np.float64)

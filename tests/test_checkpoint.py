@@ -292,3 +292,13 @@ def test_a_checkpoint_that_cannot_be_written_names_its_file_and_leaves_nothing(t
         write_checkpoint(target, "test", {}, {"a": np.zeros(2)})
     monkeypatch.setattr(zipfile.ZipFile, "writestr", real)
     assert sorted(p.name for p in tmp_path.iterdir()) == []                  # no .tmp left behind
+
+
+def test_a_network_too_large_to_load_is_not_saved(tmp_path, monkeypatch):
+    from ospace_lib import detector as D
+
+    det = ospace_lib.pretrained("anyroom")
+    monkeypatch.setattr(D, "MAX_WEIGHTS", 1000)
+    with pytest.raises(ValueError, match=r"big.npz: a network of 2.7e\+06 weights cannot go in a checkpoint"):
+        det.save(tmp_path / "big.npz")
+    assert not (tmp_path / "big.npz").exists()
