@@ -25,7 +25,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .validation import _INTS, person_id
+from .validation import person_ids
 
 __all__ = ["T_CARD", "T_ALL", "FrameCounts", "Score", "match_frame", "f1_at", "score_frames", "score_both", "hindsight_choice"]
 
@@ -67,11 +67,10 @@ def _parse_T(T) -> Fraction:
 def _clean(groups) -> list[frozenset]:
     out = []
     for g in groups or ():
-        if not _INTS.issuperset(map(type, g)):       # the common case, ints, without a call a member
-            g = [person_id(m) for m in g]
+        g = person_ids(g)
         s = frozenset(g)
-        if len(s) != len(tuple(g)):
-            raise ValueError(f"group {tuple(g)} lists a person twice")
+        if len(s) != len(g):
+            raise ValueError(f"group {g} lists a person twice")
         if len(s) >= 2:
             out.append(s)
     return out

@@ -75,7 +75,7 @@ from .detection import Detector, as_frames, t_key
 from .neighbourhoods import components, triu_pairs
 from .groups import repeated_members
 from .validation import (ParameterError, UnitsWarning, _stacklevel_outside_library, check_ids, check_output_path,
-                         check_positions, person_id, timestamp_value, units_problems)
+                         check_positions, person_ids, timestamp_value, units_problems)
 
 __all__ = ["GroupTracker", "InputAverage", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
 
@@ -384,7 +384,7 @@ class GroupTracker:
         if groups is None or not all(hasattr(g, "__iter__") and not isinstance(g, (str, bytes)) for g in groups):
             raise ValueError(f"frame {timestamp!r}: groups must be a sequence of groups of ids")
         try:
-            groups = [tuple(sorted(person_id(p) for p in g)) for g in groups]
+            groups = [tuple(sorted(person_ids(g))) for g in groups]
         except ValueError as e:
             raise ValueError(f"frame {timestamp!r}: {e}") from None
         groups = [g for g in groups if len(g) >= 2]      # a group of one is someone alone

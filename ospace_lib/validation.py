@@ -17,6 +17,7 @@ import contextlib
 import math
 import numbers
 import os
+import re
 import sys
 import warnings
 from decimal import Decimal, InvalidOperation
@@ -27,7 +28,7 @@ import numpy as np
 __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
            "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "DEG_FRACTIONAL_SHARE", "DEG_FRACTIONAL_SUSPECT", "check_extent", "check_points", "check_positive",
            "check_image_size", "timestamp_value", "check_output_path", "check_annotated", "ParameterError",
-           "check_groups", "person_id"]
+           "check_groups", "person_id", "person_ids"]
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
 #: distance to their nearest neighbour) is above this many metres look like centimetres.
@@ -369,6 +370,7 @@ def check_ids(ids, n: int | None = None) -> np.ndarray:
 
 
 _INTS = frozenset({int})
+_WHOLE = re.compile(r"\s*[+-]?[0-9]+\s*")
 
 
 def person_id(m) -> int:
@@ -379,11 +381,19 @@ def person_id(m) -> int:
         return m
     if isinstance(m, np.integer):
         return int(m)
-    if isinstance(m, str) and m.strip().lstrip("+-").isdigit():
+    if isinstance(m, str):
+        if _WHOLE.fullmatch(m):
+            return int(m)
+    elif not isinstance(m, (bool, np.bool_)) and isinstance(m, numbers.Real) and np.isfinite(m) and m == int(m):
         return int(m)
-    if isinstance(m, (bool, np.bool_)) or not isinstance(m, numbers.Real) or not np.isfinite(m) or m != int(m):
-        raise ValueError(f"person ids must be whole numbers, got {m!r}")
-    return int(m)
+    raise ValueError(f"person ids must be whole numbers, got {m!r}")
+
+
+def person_ids(group) -> tuple:
+    """A group's members as ints (:func:`person_id`); a group of ints, the common case,
+    passes without a call a member."""
+    g = tuple(group)
+    return g if _INTS.issuperset(map(type, g)) else tuple(person_id(m) for m in g)
 
 
 def check_groups(groups) -> tuple:
@@ -402,7 +412,7 @@ def check_groups(groups) -> tuple:
             raise ValueError(f"each group must be a sequence of person ids, got {g!r}")
         g = list(g)
         try:
-            members = tuple(g) if _INTS.issuperset(map(type, g)) else tuple(person_id(m) for m in g)
+            members = person_ids(g)
         except ValueError as e:
             raise ValueError(f"group {g!r}: {e}") from None
         if len(set(members)) != len(members):
