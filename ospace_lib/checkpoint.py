@@ -125,7 +125,7 @@ def _open(path: Path) -> zipfile.ZipFile:
                       "pickle files of earlier releases are not loaded: retrain or rebuild them)")
     try:
         z = zipfile.ZipFile(path)
-    except (zipfile.BadZipFile, *_DAMAGED) as e:
+    except _DAMAGED as e:
         _refuse(path, f"a damaged checkpoint ({e})")
     try:
         _check_entries(path, z)

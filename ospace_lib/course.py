@@ -273,9 +273,10 @@ def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
     numbered = {p.name[:2]: p.name for p in notebooks if p.name[:2].isdigit()}
     from_docs = {k: f"lessons/{v}" for k, v in numbered.items()}
     readme = root / "README.md"
+    has_readme = readme.is_file()
     for page in sorted(dest.glob("*.md")):
-        page.write_text(link_names(page.read_text(), from_docs, "readme.md" if readme.is_file() else None))
-    if readme.is_file():
+        page.write_text(link_names(page.read_text(), from_docs, "readme.md" if has_readme else None))
+    if has_readme:
         # the README's links to the docs point into docs/ of the repository; here they are beside it
         text = readme.read_text().replace("](docs/", "](")
         (dest / "readme.md").write_text(link_names(text, from_docs))
@@ -290,7 +291,7 @@ def stage_book(dest: Path | str, root: Path | str = ROOT) -> Path:
                 if "hide-input" not in tags:
                     tags.append("hide-input")
             if c["cell_type"] == "markdown":
-                text = link_names(_source(c), numbered, "../readme.md" if readme.is_file() else None)
+                text = link_names(_source(c), numbered, "../readme.md" if has_readme else None)
                 c["source"] = text.splitlines(keepends=True)
             elif c["cell_type"] == "code" and _source(c).startswith(NBVAL_IGNORE):
                 # the marker is for nbval; the comment after it, which says why, is for the reader

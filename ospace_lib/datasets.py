@@ -631,8 +631,10 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
     frames, notes, units = [], [], _UnitsTally(fpath)
     # one type of timestamp a file: numbers, unless some token a float cannot hold (then every
     # one stays as the file spells it, so that they still sort and compare with each other)
-    stamp = _num if all(not isinstance(_num(ts), str) for _, ts, *_ in rows) else str
-    for n, ts, ids, xy, yaw in rows:
+    stamps = [_num(ts) for _, ts, *_ in rows]
+    if any(isinstance(v, str) for v in stamps):
+        stamps = [ts for _, ts, *_ in rows]
+    for (n, ts, ids, xy, yaw), stamp in zip(rows, stamps):
         groups, key = None, Decimal(ts)
         if key in groups_at:
             groups, gwhere, _ = groups_at[key]
@@ -640,8 +642,8 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
         elif annotated_only:
             continue
         units.add(f"line {n}", xy, yaw)
-        frames.append((Decimal(ts), Frame(timestamp=stamp(ts), ids=ids, xy=xy, yaw=yaw, groups=groups,
-                                        check_units=False)))
+        frames.append((key, Frame(timestamp=stamp, ids=ids, xy=xy, yaw=yaw, groups=groups,
+                                  check_units=False)))
     _check_some_frames(frames, fpath, gpath, len(rows), annotated_only)
     units.warn()
     frames.sort(key=lambda p: p[0])  # time order (SALSA's file ends with an out-of-order line), exact
