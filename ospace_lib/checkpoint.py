@@ -108,15 +108,20 @@ def _refuse(path, why):
     raise CheckpointError(f"{path}: {why}")
 
 
-def _open(path: Path) -> zipfile.ZipFile:
-    if path.is_dir():
-        raise FileNotFoundError(f"{path}: is a folder; give the checkpoint file itself")
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: checkpoint not found")
-    if not path.is_file():
-        _refuse(path, "not a regular file (a checkpoint is a zip file)")
-    with open(path, "rb") as fh:
-        start = fh.read(len(_OLD_PICKLE_HEADER))
+def _open(path: Path, data: bytes | None = None) -> zipfile.ZipFile:
+    """The archive at ``path``, or in ``data`` (the bytes already read from ``path``, so
+    that what was checked, say against a SHA-256, is what gets loaded)."""
+    if data is None:
+        if path.is_dir():
+            raise FileNotFoundError(f"{path}: is a folder; give the checkpoint file itself")
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: checkpoint not found")
+        if not path.is_file():
+            _refuse(path, "not a regular file (a checkpoint is a zip file)")
+        with open(path, "rb") as fh:
+            start = fh.read(len(_OLD_PICKLE_HEADER))
+    else:
+        start = bytes(data[:len(_OLD_PICKLE_HEADER)])
     if start == _OLD_PICKLE_HEADER:
         _refuse(path, "a pickled checkpoint of an earlier release; it is not loaded, since unpickling can "
                       "run code. Rebuild it with `python -m ospace_lib pretrain` (or retrain)")
@@ -124,7 +129,7 @@ def _open(path: Path) -> zipfile.ZipFile:
         _refuse(path, "not an ospace checkpoint (expected a zip of .npy arrays and manifest.json; torch and "
                       "pickle files of earlier releases are not loaded: retrain or rebuild them)")
     try:
-        z = zipfile.ZipFile(path)
+        z = zipfile.ZipFile(path if data is None else io.BytesIO(data))
     except _DAMAGED as e:
         _refuse(path, f"a damaged checkpoint ({e})")
     try:
@@ -184,15 +189,19 @@ def _manifest(path, z) -> dict:
     return m
 
 
-def peek_kind(path) -> str:
-    """The detector kind a checkpoint holds (its manifest only is read)."""
+def peek_kind(path, data: bytes | None = None) -> str:
+    """The detector kind a checkpoint holds (its manifest only is read); ``data``: as for
+    :func:`read_checkpoint`."""
     path = Path(path)
-    with _open(path) as z:
+    with _open(path, data) as z:
         return _manifest(path, z)["kind"]
 
 
-def read_checkpoint(path, kind: str | None = None) -> tuple[dict, dict]:
+def read_checkpoint(path, kind: str | None = None, data: bytes | None = None) -> tuple[dict, dict]:
     """The manifest and the arrays of a checkpoint, all checked; ``kind``: the one expected.
+
+    ``data``, when given, holds the file's bytes, already read (the file is then not
+    opened again, and ``path`` only names it in messages).
 
     Raises
     ------
@@ -203,7 +212,7 @@ def read_checkpoint(path, kind: str | None = None) -> tuple[dict, dict]:
         shape differs from the manifest, or the archive holds anything else.
     """
     path = Path(path)
-    with _open(path) as z:
+    with _open(path, data) as z:
         m = _manifest(path, z)
         if kind is not None and m["kind"] != kind:
             _refuse(path, f"a checkpoint of kind {m['kind']!r}, not {kind!r}")
@@ -297,11 +306,12 @@ def rebuild(cls, manifest: dict, arrays: dict, path):
         _refuse(path, f"{MANIFEST} does not describe a detector of kind {manifest.get('kind')!r} ({type(e).__name__}: {why})")
 
 
-def load_any(path):
-    """The detector in a checkpoint of any registered kind (see :func:`ospace_lib.load`)."""
+def load_any(path, data: bytes | None = None):
+    """The detector in a checkpoint of any registered kind (see :func:`ospace_lib.load`);
+    ``data``: as for :func:`read_checkpoint`."""
     path = Path(path)
-    kind = peek_kind(path)
+    kind = peek_kind(path, data)
     if kind not in _KINDS:
         _refuse(path, f"unknown detector kind {kind!r}; this release reads {sorted(_KINDS)}")
-    manifest, arrays = read_checkpoint(path, kind)
+    manifest, arrays = read_checkpoint(path, kind, data)
     return rebuild(_KINDS[kind], manifest, arrays, path)

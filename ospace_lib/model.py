@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import hashlib
+import io
 from pathlib import Path
 
 import numpy as np
@@ -83,11 +84,12 @@ class RoomEncoder:
             from torchvision.models import mobilenet_v2
 
             path = mobilenet_weights_path()
-            digest = hashlib.sha256(path.read_bytes()).hexdigest()
+            data = path.read_bytes()        # checked and loaded from one read, so what loads is what was checked
+            digest = hashlib.sha256(data).hexdigest()
             if digest != MOBILENET_SHA256:
                 raise MobileNetWeightsError(f"{path}: SHA-256 {digest} is not the published {MOBILENET_SHA256}")
             net = mobilenet_v2(weights=None)
-            net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+            net.load_state_dict(torch.load(io.BytesIO(data), map_location="cpu", weights_only=True))
             self._cnn = net.features[: self.block].eval()
             for p in self._cnn.parameters():
                 p.requires_grad_(False)

@@ -65,18 +65,25 @@ class Weights:
 
     def verify(self) -> Path:
         """The file's path, once its SHA-256 is the registered one."""
+        self.read()
+        return self.path
+
+    def read(self) -> bytes:
+        """The file's bytes, once their SHA-256 is the registered one (:func:`pretrained`
+        loads these very bytes, so a file changed after the check is never loaded)."""
         if not self.path.is_file():
             raise FileNotFoundError(f"{self.path}: the pretrained detector {self.name!r} is missing from this "
                                     "installation: reinstall the package (pip install --force-reinstall, from the wheel "
                                     "or folder it came from), or in a clone of the repository git checkout the file")
-        digest = hashlib.sha256(self.path.read_bytes()).hexdigest()
+        data = self.path.read_bytes()
+        digest = hashlib.sha256(data).hexdigest()
         if digest != self.sha256:
             raise CheckpointError(f"{self.path}: SHA-256 {digest} is not the registered {self.sha256} of "
                                   f"{self.name!r}; the file was changed: reinstall the package (pip install "
                                   "--force-reinstall, from the wheel or folder it came from), or in a clone of the "
                                   "repository git checkout the file (a rebuild gives the registered bytes only on machines that round floats like "
                                   "the one that built it; elsewhere load the rebuilt file with ospace_lib.load)")
-        return self.path
+        return data
 
 
 #: The committed detectors, by name.
@@ -148,7 +155,7 @@ def pretrained(name: str = "affinity", *, T=None, calibrate_on=None):
     if name not in WEIGHTS:
         raise ValueError(f"no pretrained detector {name!r}; have {sorted(WEIGHTS)}")
     w = WEIGHTS[name]
-    det = load(w.verify())
+    det = load_any(w.path, data=w.read())
     if calibrate_on is not None:
         if not hasattr(det, "calibrate"):
             raise ValueError(f"calibrate_on: the pretrained detector {name!r} has no cut to calibrate "

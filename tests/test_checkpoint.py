@@ -272,6 +272,28 @@ def test_registry_refuses_a_changed_file(tmp_path, monkeypatch):
         reg.pretrained("mystery")
 
 
+def test_pretrained_loads_the_bytes_it_checked(tmp_path, monkeypatch):
+    """A file changed between the SHA-256 check and the load is never what gets loaded:
+    the check and the load share one read of the file."""
+    import ospace_lib.registry as reg
+
+    good = WEIGHTS["affinity"].path.read_bytes()
+    copy = tmp_path / "affinity.npz"
+    copy.write_bytes(good)
+    monkeypatch.setattr(reg, "PRETRAINED_DIR", tmp_path)
+    real_read = Path.read_bytes
+
+    def read_then_swap(self):
+        data = real_read(self)
+        if self == copy:          # someone swaps the file right after it was read and checked
+            self.write_bytes(b"PK\x03\x04 not a checkpoint at all")
+        return data
+    monkeypatch.setattr(Path, "read_bytes", read_then_swap)
+    det = reg.pretrained("affinity")
+    assert copy.read_bytes() != good                 # the file on disk is now the swapped one
+    assert det.predict([[0, 0], [1.2, 0]], [0.0, np.pi]).groups == [[0, 1]]
+
+
 def test_pretrained_takes_a_T():
     det = ospace_lib.pretrained("affinity", T="1")
     assert det.T == "1" and ospace_lib.pretrained().T == "2/3"
