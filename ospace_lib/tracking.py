@@ -62,6 +62,7 @@ The command line: ``python -m ospace_lib track --data CocktailParty --out track.
 
 from __future__ import annotations
 
+import datetime as _dt
 import json
 import numbers
 import sys
@@ -183,6 +184,32 @@ def _whole(x) -> bool:
     return isinstance(x, numbers.Real) and not isinstance(x, bool) and float(x).is_integer()
 
 
+
+def _time_key(timestamp):
+    """``(kind, value)`` by which a tracker orders frames, or None for a timestamp that
+    cannot be ordered (None, a label); a ValueError naming the frame for a bool, a NaN or
+    an infinite number, or a not-a-time."""
+    if isinstance(timestamp, (bool, np.bool_)):
+        raise ValueError(f"frame {timestamp!r}: a bool is not a timestamp")
+    t = timestamp_value(timestamp)
+    if t is not None:
+        if not t.is_finite():
+            raise ValueError(f"frame {timestamp!r}: the timestamp is not a finite number")
+        return "a number", t
+    if isinstance(timestamp, (np.datetime64, np.timedelta64)):
+        if np.isnat(timestamp):
+            raise ValueError(f"frame {timestamp!r}: the timestamp is not a time (NaT)")
+        return ("a date and time" if isinstance(timestamp, np.datetime64) else "a time span"), timestamp
+    if isinstance(timestamp, _dt.datetime):
+        # with a time zone it is compared as it is (after one without, a clear error)
+        return "a date and time", timestamp if timestamp.tzinfo is not None else np.datetime64(timestamp, "us")
+    if isinstance(timestamp, _dt.date):
+        return "a date and time", np.datetime64(timestamp, "D")
+    if isinstance(timestamp, _dt.timedelta):
+        return "a time span", np.timedelta64(timestamp)
+    return None
+
+
 class GroupTracker:
     """Conversational groups tracked over frames (see the module docstring).
 
@@ -270,7 +297,7 @@ class GroupTracker:
         self._linked = np.zeros(0, dtype=np.int64)  # margin: pair keys linked on the frame before
         self._seen = np.zeros(0, dtype=np.int64)    # margin: pair keys present on the frame before
         self._code = {}          # margin: tracker id -> a small number of its own, for the pair keys
-        self._last = None        # the last numeric timestamp tracked (frames are ordered by it)
+        self._last = None        # the last timestamp tracked that can be ordered (see _admit)
         self._units_warned = False
         self._average = InputAverage(self.average) if self.average > 1 else None
         if self.calibrate:
@@ -284,15 +311,25 @@ class GroupTracker:
     def _admit(self, timestamp, ids, n: int | None = None) -> list:
         """A frame's ids as ints, refused (a ValueError naming the frame) unless they are
         distinct whole numbers (``n`` of them, one a person, when ``n`` is given) and a
-        numeric timestamp (a number, or a string that spells one, as files do) is finite
-        and later than the last numeric one tracked: a tracker takes each moment once, in time
-        order (:meth:`reset` to start again). Frames without a numeric timestamp cannot be
-        ordered and are taken in the order given."""
-        t = timestamp_value(timestamp)
-        if t is not None:
-            if not t.is_finite():
-                raise ValueError(f"frame {timestamp!r}: the timestamp is not a finite number")
-            if self._last is not None and t <= timestamp_value(self._last):
+        timestamp that can be ordered is later than the last one tracked: a tracker takes
+        each moment once, in time order (:meth:`reset` to start again). Timestamps that can
+        be ordered are finite numbers (or strings that spell one, as files do), dates and
+        times (``datetime``, ``numpy.datetime64``) and time spans (``timedelta``,
+        ``numpy.timedelta64``); every frame's must then be of the same kind. Frames with
+        anything else (None, a label) cannot be ordered and are taken in the order given."""
+        key = _time_key(timestamp)
+        if key is not None and self._last is not None:
+            (kind, t), (last_kind, last) = key, _time_key(self._last)
+            if kind != last_kind:
+                raise ValueError(f"frame {timestamp!r}: its timestamp is {kind}, the last frame tracked's "
+                                 f"({self._last!r}) {last_kind}: give every frame the same kind of timestamp "
+                                 "(reset() to start again)")
+            try:
+                later = t > last
+            except TypeError as e:      # a datetime with a time zone after one without
+                raise ValueError(f"frame {timestamp!r}: cannot be ordered after the last frame tracked "
+                                 f"({self._last!r}): {e}") from None
+            if not later:
                 raise ValueError(f"frame {timestamp!r}: not after the last frame tracked ({self._last!r}); "
                                  "frames come in time order, each once (reset() to start again)")
         try:
@@ -461,7 +498,7 @@ class GroupTracker:
 
     # ------------------------------------------------------------------ ids and events
     def _assign(self, timestamp, groups) -> TrackedFrame:
-        if timestamp_value(timestamp) is not None:
+        if _time_key(timestamp) is not None:
             self._last = timestamp
         cur = [frozenset(g) for g in groups]
         pairs = []

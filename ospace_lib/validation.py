@@ -211,8 +211,8 @@ def timestamp_value(ts) -> Decimal | None:
     """A timestamp's value as an exact decimal: of a real number (``1 == 1.0``), or of a
     string that spells one (``"12.5"``, as data files write them); NaN and infinities
     included (the caller decides what they mean). None for anything else (None, a label
-    like ``"empty"``, a bool)."""
-    if isinstance(ts, bool):
+    like ``"empty"``, a bool, a date or a time span)."""
+    if isinstance(ts, (bool, np.timedelta64)):      # numpy counts a timedelta64 as a real number
         return None
     if isinstance(ts, numbers.Real):
         return Decimal(str(ts))

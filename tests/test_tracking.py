@@ -156,6 +156,40 @@ def test_timestamps_spelled_as_strings_are_ordered_as_numbers():
         assert tr.update(_record("12", [1, 2, 3])).groups[0].members == (1, 2, 3)
 
 
+def test_dates_times_and_time_spans_are_ordered_too():
+    """A robot stamps frames with datetimes or numpy datetime64 (or times since start): a
+    frame not after the last is refused as a numeric one is; kinds are not mixed; a bool or
+    a not-a-time is no timestamp."""
+    import datetime as dt
+
+    t0 = np.datetime64("2026-12-24T10:00:00")
+    stamps = {"datetime64": [t0, t0 + np.timedelta64(200, "ms")],
+              "datetime": [dt.datetime(2026, 12, 24, 10), dt.datetime(2026, 12, 24, 10, 0, 1)],
+              "mixed date kinds": [dt.datetime(2026, 12, 24, 10), t0 + np.timedelta64(1, "s")],
+              "timedelta": [np.timedelta64(5, "s"), dt.timedelta(seconds=6)]}
+    for kind, (a, b) in stamps.items():
+        tr = GroupTracker(MODEL)
+        tr.update(_record(a, [1, 2, 3]))
+        tr.update(_record(b, [1, 2, 3]))
+        with pytest.raises(ValueError, match=r"not after the last frame tracked"):
+            tr.update(_record(a, [1, 2, 3]))
+        tr.update(_record("a label", [1, 2, 3]))        # cannot be ordered: taken as given
+        with pytest.raises(ValueError, match=r"not after the last frame tracked"):
+            tr.update(_record(b, [1, 2, 3]))
+    tr = GroupTracker(MODEL)
+    tr.update(_record(12.0, [1, 2, 3]))
+    with pytest.raises(ValueError, match=r"its timestamp is a date and time, the last frame tracked's \(12.0\) a number"):
+        tr.update(_record(t0, [1, 2, 3]))
+    with pytest.raises(ValueError, match=r"frame True: a bool is not a timestamp"):
+        tr.update(_record(True, [1, 2, 3]))
+    with pytest.raises(ValueError, match=r"the timestamp is not a time \(NaT\)"):
+        GroupTracker(MODEL).update(_record(np.datetime64("NaT"), [1, 2, 3]))
+    aware = GroupTracker(MODEL)
+    aware.update(_record(dt.datetime(2026, 12, 24, 10, tzinfo=dt.timezone.utc), [1, 2, 3]))
+    with pytest.raises(ValueError, match=r"cannot be ordered after the last frame tracked"):
+        aware.update(_record(dt.datetime(2026, 12, 24, 11), [1, 2, 3]))
+
+
 def test_a_tracker_refuses_frames_it_cannot_take():
     """Frames out of time order or twice, a person in two groups, repeated ids, a NaN
     timestamp, something that is not a frame, an unknown T: each a ValueError naming the
