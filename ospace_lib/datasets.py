@@ -126,7 +126,8 @@ class Frame:
             raise ValueError(f"{where}: {e}") from None
         object.__setattr__(self, "groups", groups)
         object.__setattr__(self, "ids", ids)
-        object.__setattr__(self, "xy", xy)
+        # a copy: a robot that refills one buffer every frame must not change the frames it built
+        object.__setattr__(self, "xy", np.array(xy, dtype=float))
         object.__setattr__(self, "yaw", wrap_angle(yaw))
 
     @property

@@ -334,7 +334,8 @@ class GroupDetector(Detector):
                 raise CheckpointError(f"{path}: {k} must be a mapping, got {type(m[k]).__name__}")
         try:
             nc = dict(nc)
-            net = OSpaceNet(**{**nc, "widths": tuple(nc["widths"])})
+            with torch.random.fork_rng(devices=[]):   # its weights are the file's: leave torch's random stream alone
+                net = OSpaceNet(**{**nc, "widths": tuple(nc["widths"])})
             state = {k[4:]: torch.from_numpy(np.array(v)) for k, v in arrays.items() if k.startswith("net/")}
             net.load_state_dict(state, strict=True)
             net.eval()

@@ -102,7 +102,7 @@ class TrackedFrame:
         """The JSON line's content."""
         return {"timestamp": self.timestamp,
                 "groups": [{"id": g.id, "members": list(g.members)} for g in self.groups],
-                "events": self.events}
+                "events": [dict(e) for e in self.events]}
 
     @property
     def member_groups(self) -> list:

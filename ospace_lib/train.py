@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import time
 from dataclasses import asdict, dataclass
@@ -22,7 +23,7 @@ from .features import MAX_PEOPLE, Normalizer, encode_scenes
 from .model import OSpaceNet, RoomEncoder
 from .ospace import Grid, fit_stride, frame_heatmap, person_targets
 
-__all__ = ["TrainConfig", "example_weights", "flipped_examples", "fit", "train_epochs", "set_seed",
+__all__ = ["TrainConfig", "example_weights", "flipped_examples", "fit", "train_epochs", "set_seed", "seeded",
            "EarlyStopping", "tune_decoders"]
 
 
@@ -56,10 +57,27 @@ class TrainConfig:
 
 
 def set_seed(seed: int) -> None:
-    """Seed NumPy and torch, and make torch deterministic."""
+    """Seed NumPy and torch, and make torch deterministic (for good: :func:`seeded` puts
+    them back afterwards)."""
     np.random.seed(seed)
     torch.manual_seed(seed)
     torch.use_deterministic_algorithms(True)
+
+
+@contextlib.contextmanager
+def seeded(seed: int):
+    """:func:`set_seed` inside the block; NumPy's and torch's global random streams and
+    torch's deterministic mode are as they were after it (no hidden global state)."""
+    np_state = np.random.get_state()
+    deterministic = torch.are_deterministic_algorithms_enabled()
+    warn_only = torch.is_deterministic_algorithms_warn_only_enabled()
+    with torch.random.fork_rng(devices=[]):
+        set_seed(seed)
+        try:
+            yield
+        finally:
+            np.random.set_state(np_state)
+            torch.use_deterministic_algorithms(deterministic, warn_only=warn_only)
 
 
 def example_weights(frames: Sequence) -> np.ndarray:
@@ -216,65 +234,65 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
     if not val_frames:
         raise ValueError("no validation frames: they choose the epoch and tune the decoding")
     cfg = config or TrainConfig()
-    set_seed(cfg.seed)
-    t0 = time.time()
-    grid = Grid(tuple(extent), cfg.cell)
-    for frames, what in ((train_frames, "training"), (val_frames, "validation")):
-        check_on_grid(grid, frames, "the extent given for training",
-                      f"the {what} frames must stand in the room; give an extent that holds everyone "
-                      "(ospace_lib.ospace.extent_holding)", source)
-    flips = FLIPS if cfg.flips else FLIPS[:1]
-    normalizer = Normalizer().fit([flip_frame(f, extent, fl) for fl in flips for f in train_frames])
+    with seeded(cfg.seed):   # the caller's random streams and torch settings are left as they were
+        t0 = time.time()
+        grid = Grid(tuple(extent), cfg.cell)
+        for frames, what in ((train_frames, "training"), (val_frames, "validation")):
+            check_on_grid(grid, frames, "the extent given for training",
+                          f"the {what} frames must stand in the room; give an extent that holds everyone "
+                          "(ospace_lib.ospace.extent_holding)", source)
+        flips = FLIPS if cfg.flips else FLIPS[:1]
+        normalizer = Normalizer().fit([flip_frame(f, extent, fl) for fl in flips for f in train_frames])
 
-    use_room = cfg.use_room and room_image is not None
-    room_enc, room_vecs = None, np.zeros((len(flips), 0), np.float32)
-    if use_room:
-        imgs = [flip_array(room_image, fl) for fl in flips]
-        room_enc = RoomEncoder().fit(imgs)
-        room_vecs = room_enc.transform(imgs)
+        use_room = cfg.use_room and room_image is not None
+        room_enc, room_vecs = None, np.zeros((len(flips), 0), np.float32)
+        if use_room:
+            imgs = [flip_array(room_image, fl) for fl in flips]
+            room_enc = RoomEncoder().fit(imgs)
+            room_vecs = room_enc.transform(imgs)
 
-    tr_frames, tr_flip, tr_y = flipped_examples(train_frames, extent, grid, cfg.D, cfg.sigma, flips)
-    va_frames, va_flip, va_y = flipped_examples(val_frames, extent, grid, cfg.D, cfg.sigma, FLIPS[:1])
-    tr_x, tr_m = encode_scenes(tr_frames, normalizer, cfg.max_people, source)
-    va_x, va_m = encode_scenes(va_frames, normalizer, cfg.max_people, source)
-    w = example_weights(tr_frames) if cfg.weighted else np.ones(len(tr_frames), np.float32)
+        tr_frames, tr_flip, tr_y = flipped_examples(train_frames, extent, grid, cfg.D, cfg.sigma, flips)
+        va_frames, va_flip, va_y = flipped_examples(val_frames, extent, grid, cfg.D, cfg.sigma, FLIPS[:1])
+        tr_x, tr_m = encode_scenes(tr_frames, normalizer, cfg.max_people, source)
+        va_x, va_m = encode_scenes(va_frames, normalizer, cfg.max_people, source)
+        w = example_weights(tr_frames) if cfg.weighted else np.ones(len(tr_frames), np.float32)
 
-    # Only as many slots as the most crowded frame: the masked max makes the rest inert.
-    p_max = max(1, int(max(tr_m.sum(1).max(), va_m.sum(1).max() if len(va_m) else 0)))
-    T = lambda a: torch.from_numpy(np.ascontiguousarray(a))
-    tr_off, tr_grp = _person_arrays(tr_frames, cfg.D, p_max)
-    tr = [T(tr_x[:, :p_max]), T(tr_m[:, :p_max]), T(room_vecs[tr_flip]), T(tr_y), T(w), T(tr_off), T(tr_grp)]
-    va = [T(va_x[:, :p_max]), T(va_m[:, :p_max]), T(room_vecs[va_flip]), T(va_y)]
+        # Only as many slots as the most crowded frame: the masked max makes the rest inert.
+        p_max = max(1, int(max(tr_m.sum(1).max(), va_m.sum(1).max() if len(va_m) else 0)))
+        T = lambda a: torch.from_numpy(np.ascontiguousarray(a))
+        tr_off, tr_grp = _person_arrays(tr_frames, cfg.D, p_max)
+        tr = [T(tr_x[:, :p_max]), T(tr_m[:, :p_max]), T(room_vecs[tr_flip]), T(tr_y), T(w), T(tr_off), T(tr_grp)]
+        va = [T(va_x[:, :p_max]), T(va_m[:, :p_max]), T(room_vecs[va_flip]), T(va_y)]
 
-    net = OSpaceNet(grid.n_cells, room_vecs.shape[1], cfg.widths, cfg.hidden, cfg.dropout,
-                    person_head=cfg.person_head)
-    # foreach: the update over all tensors at once; faster on the CPU than the default loop, same numbers
-    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)
-    gen = torch.Generator().manual_seed(cfg.seed)
+        net = OSpaceNet(grid.n_cells, room_vecs.shape[1], cfg.widths, cfg.hidden, cfg.dropout,
+                        person_head=cfg.person_head)
+        # foreach: the update over all tensors at once; faster on the CPU than the default loop, same numbers
+        opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)
+        gen = torch.Generator().manual_seed(cfg.seed)
 
-    def batches():
-        perm = torch.randperm(len(tr[0]), generator=gen)
-        for s in range(0, len(perm), cfg.batch_size):
-            b = perm[s:s + cfg.batch_size]
-            x, m, r, y, wb, off, grp = (t[b] for t in tr)
-            out, per = net.forward_all(x, m, r)
-            loss = (((out - y) ** 2).mean(dim=1) * wb).sum() / wb.sum()
-            if per is not None:
-                loss = loss + cfg.person_weight * _person_loss(per, off, grp, m)
-            yield loss, len(b)
+        def batches():
+            perm = torch.randperm(len(tr[0]), generator=gen)
+            for s in range(0, len(perm), cfg.batch_size):
+                b = perm[s:s + cfg.batch_size]
+                x, m, r, y, wb, off, grp = (t[b] for t in tr)
+                out, per = net.forward_all(x, m, r)
+                loss = (((out - y) ** 2).mean(dim=1) * wb).sum() / wb.sum()
+                if per is not None:
+                    loss = loss + cfg.person_weight * _person_loss(per, off, grp, m)
+                yield loss, len(b)
 
-    def val_loss():
-        return float(((net(*va[:3]) - va[3]) ** 2).mean()) if len(va[0]) else float("nan")
+        def val_loss():
+            return float(((net(*va[:3]) - va[3]) ** 2).mean()) if len(va[0]) else float("nan")
 
-    history = train_epochs(net, opt, cfg.epochs, batches, val_loss, EarlyStopping(cfg.patience, 1e-6),
-                           "train", progress)
+        history = train_epochs(net, opt, cfg.epochs, batches, val_loss, EarlyStopping(cfg.patience, 1e-6),
+                               "train", progress)
 
-    stride = fit_stride(train_frames, cfg.D)
-    det = GroupDetector(net=net, grid=grid, normalizer=normalizer, room_encoder=room_enc,
-                        room_vectors={fl: v for fl, v in zip(flips, room_vecs)}, D=cfg.D, stride=stride,
-                        config=asdict(cfg), history=history, max_people=cfg.max_people)
-    # Decoding tuned on validation for each threshold T; predictions use ``tune_T``'s.
-    tuned_f1 = tune_decoders(det, val_frames, cfg.tune_T)
-    det.history.update({"best_epoch": int(np.argmin(history["val_loss"])), "val_f1_tuned": tuned_f1,
-                        "seconds": time.time() - t0})
-    return det
+        stride = fit_stride(train_frames, cfg.D)
+        det = GroupDetector(net=net, grid=grid, normalizer=normalizer, room_encoder=room_enc,
+                            room_vectors={fl: v for fl, v in zip(flips, room_vecs)}, D=cfg.D, stride=stride,
+                            config=asdict(cfg), history=history, max_people=cfg.max_people)
+        # Decoding tuned on validation for each threshold T; predictions use ``tune_T``'s.
+        tuned_f1 = tune_decoders(det, val_frames, cfg.tune_T)
+        det.history.update({"best_epoch": int(np.argmin(history["val_loss"])), "val_f1_tuned": tuned_f1,
+                            "seconds": time.time() - t0})
+        return det

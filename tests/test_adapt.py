@@ -191,6 +191,14 @@ def test_the_online_rule_is_calibrate_on_the_frames_seen_so_far(cp_only, load_na
         OnlineCalibration(GCFF(**FIXED_GCFF))
     with pytest.raises(ValueError):
         OnlineCalibration(cp_only, T="3/4")
+    # without a T of its own it follows the detector's, as a plain tracker does
+    import copy
+
+    det = copy.deepcopy(cp_only)
+    follows = OnlineCalibration(det)
+    assert follows.T == "2/3"
+    det.T = "1"
+    assert follows.T == "1" and OnlineCalibration(det, T="2/3").T == "2/3"
 
 
 def test_sweep_cuts_matches_predict_frames(cp_only, load_named):

@@ -264,3 +264,55 @@ def test_a_threshold_is_read_as_the_metric_reads_it():
     for T in (True, None, "x", 0.5, "0.75"):
         with pytest.raises(ValueError, match="T must be '2/3' or '1'"):
             t_key(T)
+
+
+def test_training_and_loading_leave_the_callers_random_streams_alone(cocktail, tmp_path):
+    """No hidden global state: fitting any detector, loading a checkpoint or saving one
+    leaves NumPy's and torch's global random streams and torch's deterministic mode as the
+    caller had them (training seeds its own streams, inside)."""
+    import torch
+
+    from ospace_lib.beyond.anyroom import AnyRoomConfig, fit_anyroom
+
+    frames, val = cocktail.frames[:8], cocktail.frames[8:12]
+    np.random.seed(123)
+    torch.manual_seed(5)
+    before = np.random.get_state()[1].copy(), torch.random.get_rng_state().clone()
+    deterministic = torch.are_deterministic_algorithms_enabled()
+
+    def unchanged(what):
+        assert np.array_equal(np.random.get_state()[1], before[0]), f"{what} moved NumPy's global stream"
+        assert torch.equal(torch.random.get_rng_state(), before[1]), f"{what} moved torch's global stream"
+        assert torch.are_deterministic_algorithms_enabled() == deterministic, f"{what} left torch's mode changed"
+
+    paper = fit(frames, val, cocktail.extent, None, TrainConfig(epochs=1, seed=0, flips=False), progress=False)
+    unchanged("train.fit")
+    fit_anyroom(frames, val, AnyRoomConfig(epochs=1, patience=1), progress=False)
+    unchanged("fit_anyroom")
+    dante = DanteDetector(dyad_filters=(8,), context_filters=(8,), dense_units=(8,), max_epochs=1).fit(frames, val)
+    unchanged("DanteDetector.fit")
+    for det, name in ((paper, "paper.npz"), (dante, "dante.npz")):
+        det.save(tmp_path / name)
+        unchanged(f"saving {name}")
+        ospace_lib.load(tmp_path / name)
+        unchanged(f"loading {name}")
+    ospace_lib.pretrained("anyroom")
+    unchanged('pretrained("anyroom")')
+    # and the seeds inside still make training deterministic
+    again = fit(frames, val, cocktail.extent, None, TrainConfig(epochs=1, seed=0, flips=False), progress=False)
+    np.testing.assert_array_equal(again.predict(frames[0].xy, frames[0].yaw).extras["heatmap"],
+                                  paper.predict(frames[0].xy, frames[0].yaw).extras["heatmap"])
+
+
+def test_get_params_rebuild_an_unfitted_detector_with_the_same_parameters():
+    from sklearn.base import clone
+
+    g = clone(GCFF(stride=0.5, mdl=1.0, max_iter=5, split=False))     # GCFF stores what it is given
+    assert (g.stride, g.mdl, g.max_iter, g.split) == (0.5, 1.0, 5, False)
+    det = ospace_lib.pretrained()
+    fresh = type(det)(**det.get_params(deep=False))
+    assert fresh.get_params() == det.get_params()
+    with pytest.raises(Exception, match="not fitted|fit"):
+        fresh.predict([[0, 0], [1.2, 0]], [0.0, np.pi])
+    d = DanteDetector(dyad_filters=(8,), max_epochs=2, seed=3)
+    assert DanteDetector(**d.get_params(deep=True)).get_params() == d.get_params()

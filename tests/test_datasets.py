@@ -51,6 +51,17 @@ def test_coffee_break_and_salsa(load_named):
     assert ts == sorted(ts)
 
 
+def test_a_frame_keeps_its_own_copy_of_the_positions():
+    """A robot that refills one buffer every frame must not rewrite the frames it built."""
+    buf = np.array([[0.0, 0.0], [1.2, 0.0]])
+    yaw = np.array([0.0, np.pi])
+    a = Frame(timestamp=0, ids=[1, 2], xy=buf, yaw=yaw)
+    buf[:] = [[5.0, 5.0], [9.0, 9.0]]
+    yaw[:] = 1.0
+    np.testing.assert_array_equal(a.xy, [[0.0, 0.0], [1.2, 0.0]])
+    np.testing.assert_allclose(a.yaw, [0.0, np.pi])
+
+
 def test_wrap_angle_interval():
     a = wrap_angle([np.pi, -np.pi, 3 * np.pi, 0.0, 2 * np.pi - 1e-9, -4.76])
     assert np.all(a > -np.pi) and np.all(a <= np.pi)

@@ -212,6 +212,9 @@ def test_a_tracker_refuses_frames_it_cannot_take():
             call()
     nxt = tr.observe(11, [1, 2, 3], [(1, 2)])
     assert [g.id for g in nxt.groups] == [g.id for g in first.groups] and nxt.events == []
+    rec = first.record()            # a JSON line's content: editing it leaves the frame as it was
+    rec["events"].clear()
+    assert first.events and first.record()["events"] == first.events
 
 
 def test_causal_output_at_t_does_not_depend_on_later_frames(cocktail):

@@ -525,8 +525,9 @@ class DanteDetector(Detector):
         return (f"DanteDetector(dyad_filters={self.dyad_filters}, context_filters={self.context_filters}, "
                 f"dense_units={self.dense_units}, seed={self.seed}, thresholds={self.thresholds_})")
 
-    def get_params(self) -> dict:
-        """Constructor parameters (scikit-learn convention)."""
+    def get_params(self, deep: bool = True) -> dict:
+        """Constructor parameters (scikit-learn's signature; ``type(det)(**det.get_params())``
+        is an unfitted detector with them)."""
         return {"dyad_filters": list(self.dyad_filters), "context_filters": list(self.context_filters),
                 "dense_units": list(self.dense_units), "dropout": self.dropout, "l2": self.l2,
                 "symmetric": self.symmetric, "context": self.context, "lr": self.lr, "lr_decay": self.lr_decay,
@@ -537,6 +538,11 @@ class DanteDetector(Detector):
     def _new_net(self):
         return _build_net(self.dyad_filters, self.context_filters, self.dense_units, self.dropout,
                           self.symmetric, self.context)
+
+    def _blank_net(self):
+        """A network to load weights into: built without drawing from torch's global random stream."""
+        with _torch().random.fork_rng(devices=[]):
+            return self._new_net()
 
     # ------------------------------------------------------------------ training
     def fit(self, train_frames: Sequence, val_frames: Sequence = (), *, select: str = "f1",
@@ -796,7 +802,7 @@ class DanteDetector(Detector):
 
     # ------------------------------------------------------------------ persistence
     def _state_names(self) -> list[str]:
-        return [k for k in self._new_net().state_dict() if not k.endswith("num_batches_tracked")]
+        return [k for k in self._blank_net().state_dict() if not k.endswith("num_batches_tracked")]
 
     def save(self, path) -> Path:
         """Write a checkpoint (:mod:`ospace_lib.checkpoint`): the network's state as float32
@@ -828,7 +834,7 @@ class DanteDetector(Detector):
             raise CheckpointError(f"{path}: person features {manifest['features']} are not this release's "
                                   f"{list(FEATURES)}")
         thresholds = check_thresholds(path, manifest["thresholds"], T_KEYS)
-        net = det._new_net()
+        net = det._blank_net()
         state = net.state_dict()
         names = det._state_names()
         if list(manifest["state"]) != names or set(arrays) != {f"net.{k}" for k in names}:

@@ -235,8 +235,9 @@ class GCFF(Detector):
         return cls(stride=stride, mdl=mdl, **kwargs)
 
     def get_params(self, deep: bool = True) -> dict:
-        """Parameters of this detector (scikit-learn convention)."""
-        return {"stride": self.stride, "mdl": self.mdl, "max_iter": self.max_iter, "solver": self.solver}
+        """Parameters of this detector (scikit-learn convention: ``sklearn.base.clone`` works)."""
+        return {"stride": self.stride, "mdl": self.mdl, "max_iter": self.max_iter, "solver": self.solver,
+                "split": self.split}
 
     def __repr__(self):
         extra = "" if self.solver == "expansion" else f", solver={self.solver!r}"
@@ -358,7 +359,7 @@ class GCFF(Detector):
         grid = [(float(st), float(m)) for st in (TUNE_STRIDES if strides is None else strides)
                 for m in (TUNE_MDLS if mdls is None else mdls)]
         params = self.get_params()
-        params.pop("stride"), params.pop("mdl")
+        params.pop("stride"), params.pop("mdl"), params.pop("split")
         groups = {g: [] for g in grid}
         lockstep = self.solver == "expansion" and self.split
         for f in frames:

@@ -299,8 +299,8 @@ class OnlineCalibration:
         The fitted pair detector (left unchanged); before any frame of two or more people,
         its own cuts are used.
     T : {"2/3", "1"}, optional
-        Which T's cut :meth:`update` answers with (default: the detector's ``T``); the
-        rule keeps both (:attr:`thresholds_`).
+        Which T's cut :meth:`update` answers with (default: the detector's ``T``, read at
+        each update); the rule keeps both (:attr:`thresholds_`).
 
     Attributes
     ----------
@@ -315,8 +315,14 @@ class OnlineCalibration:
             raise ValueError(f"OnlineCalibration needs the pair detector (AffinityDetector), got {type(detector).__name__}")
         detector._fitted()
         self.detector = detector
-        self.T = t_key(T) if T is not None else detector.T
+        self._T = t_key(T) if T is not None else None
         self.reset()
+
+    @property
+    def T(self) -> str:
+        """The T whose cut :meth:`update` answers with: the one given, else the detector's
+        ``T`` at each update (so that ``det.T = "1"`` is followed, as a plain tracker does)."""
+        return self._T if self._T is not None else self.detector.T
 
     def reset(self) -> None:
         """Forget every frame seen (the detector's own cuts again)."""

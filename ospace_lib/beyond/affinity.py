@@ -851,8 +851,9 @@ class AffinityDetector(Detector):
             manifest["calibration"] = self.calibration_
         return write_checkpoint(path, CHECKPOINT_KIND, manifest, self._forest.arrays())
 
-    def get_params(self) -> dict:
-        """Constructor parameters (scikit-learn convention)."""
+    def get_params(self, deep: bool = True) -> dict:
+        """Constructor parameters (scikit-learn's signature; ``type(det)(**det.get_params())``
+        is an unfitted detector with them)."""
         return {"max_iter": self.max_iter, "learning_rate": self.learning_rate, "stride": self.stride,
                 "gcff_grid": [list(g) for g in self.gcff_grid], "gcff_iter": self.gcff_iter, "seed": self.seed}
 

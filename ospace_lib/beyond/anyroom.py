@@ -32,7 +32,7 @@ from ..detector import GroupDetector
 from ..features import MAX_PEOPLE, N_BUCKETS, Normalizer
 from ..model import OSpaceNet
 from ..ospace import Grid, fit_stride, scene_offset
-from ..train import EarlyStopping, _person_loss, set_seed, train_epochs, tune_decoders
+from ..train import EarlyStopping, _person_loss, seeded, train_epochs, tune_decoders
 
 __all__ = ["AnyRoomConfig", "fit_anyroom", "CANVAS"]
 
@@ -153,49 +153,49 @@ def fit_anyroom(train_frames: Sequence, val_frames: Sequence, config: AnyRoomCon
     the validation frames).
     """
     cfg = config or AnyRoomConfig()
-    set_seed(cfg.seed)
-    t0 = time.time()
-    grid = Grid((0.0, 0.0, cfg.canvas, cfg.canvas), cfg.cell)
-    grid_xy = torch.from_numpy(grid.centres().reshape(-1, 2).astype(np.float32))
-    centre = torch.tensor([cfg.canvas / 2, cfg.canvas / 2])
-    # a fixed normalisation: metres from the canvas centre, over 4 (no room-specific fit)
-    norm = Normalizer(mean=np.array([cfg.canvas / 2] * 2), std=np.array([4.0, 4.0]))
-    nm, ns = torch.tensor(norm.mean, dtype=torch.float32), torch.tensor(norm.std, dtype=torch.float32)
+    with seeded(cfg.seed):   # the caller's random streams and torch settings are left as they were
+        t0 = time.time()
+        grid = Grid((0.0, 0.0, cfg.canvas, cfg.canvas), cfg.cell)
+        grid_xy = torch.from_numpy(grid.centres().reshape(-1, 2).astype(np.float32))
+        centre = torch.tensor([cfg.canvas / 2, cfg.canvas / 2])
+        # a fixed normalisation: metres from the canvas centre, over 4 (no room-specific fit)
+        norm = Normalizer(mean=np.array([cfg.canvas / 2] * 2), std=np.array([4.0, 4.0]))
+        nm, ns = torch.tensor(norm.mean, dtype=torch.float32), torch.tensor(norm.std, dtype=torch.float32)
 
-    tr = _pack(list(train_frames), cfg.max_people, "training frames")
-    va = _pack(list(val_frames), cfg.max_people, "validation frames")
-    va_hm, _, _ = _targets(*va, grid_xy, cfg.D, cfg.sigma)
-    va_x = _features(va[0], va[1], va[2], nm, ns)
+        tr = _pack(list(train_frames), cfg.max_people, "training frames")
+        va = _pack(list(val_frames), cfg.max_people, "validation frames")
+        va_hm, _, _ = _targets(*va, grid_xy, cfg.D, cfg.sigma)
+        va_x = _features(va[0], va[1], va[2], nm, ns)
 
-    net = OSpaceNet(grid.n_cells, 0, cfg.widths, cfg.hidden, 0.0, person_head=cfg.person_head)
-    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, foreach=True)
-    gen = torch.Generator().manual_seed(cfg.seed)
-    n = tr[0].shape[0]
+        net = OSpaceNet(grid.n_cells, 0, cfg.widths, cfg.hidden, 0.0, person_head=cfg.person_head)
+        opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, foreach=True)
+        gen = torch.Generator().manual_seed(cfg.seed)
+        n = tr[0].shape[0]
 
-    def batches():
-        # each epoch: a fresh rotation, reflection, shift and jitter of every scene
-        xy, yaw = _augment(tr[0], tr[1], tr[2], cfg, gen, centre)
-        hm, off, grp = _targets(xy, yaw, tr[2], tr[3], grid_xy, cfg.D, cfg.sigma)
-        x = _features(xy, yaw, tr[2], nm, ns)
-        perm = torch.randperm(n, generator=gen)
-        for s in range(0, n, cfg.batch_size):
-            b = perm[s:s + cfg.batch_size]
-            out, per = net.forward_all(x[b], tr[2][b])
-            loss = ((out - hm[b]) ** 2).mean()
-            if per is not None:
-                loss = loss + cfg.person_weight * _person_loss(per, off[b], grp[b], tr[2][b])
-            yield loss, len(b)
+        def batches():
+            # each epoch: a fresh rotation, reflection, shift and jitter of every scene
+            xy, yaw = _augment(tr[0], tr[1], tr[2], cfg, gen, centre)
+            hm, off, grp = _targets(xy, yaw, tr[2], tr[3], grid_xy, cfg.D, cfg.sigma)
+            x = _features(xy, yaw, tr[2], nm, ns)
+            perm = torch.randperm(n, generator=gen)
+            for s in range(0, n, cfg.batch_size):
+                b = perm[s:s + cfg.batch_size]
+                out, per = net.forward_all(x[b], tr[2][b])
+                loss = ((out - hm[b]) ** 2).mean()
+                if per is not None:
+                    loss = loss + cfg.person_weight * _person_loss(per, off[b], grp[b], tr[2][b])
+                yield loss, len(b)
 
-    def val_loss():
-        return float(((net(va_x, va[2]) - va_hm) ** 2).mean())
+        def val_loss():
+            return float(((net(va_x, va[2]) - va_hm) ** 2).mean())
 
-    history = train_epochs(net, opt, cfg.epochs, batches, val_loss, EarlyStopping(cfg.patience, 1e-7),
-                           "train any-room", progress)
-    stride = fit_stride(train_frames, cfg.D)
-    det = GroupDetector(net=net, grid=grid, normalizer=norm, D=cfg.D, stride=stride,
-                        config={**asdict(cfg), "scene_centred": True}, history=history,
-                        max_people=cfg.max_people)
-    tuned = tune_decoders(det, val_frames if tune_frames is None else tune_frames)
-    det.history.update({"best_epoch": int(np.argmin(history["val_loss"])), "val_f1_tuned": tuned,
-                        "seconds": time.time() - t0})
-    return det
+        history = train_epochs(net, opt, cfg.epochs, batches, val_loss, EarlyStopping(cfg.patience, 1e-7),
+                               "train any-room", progress)
+        stride = fit_stride(train_frames, cfg.D)
+        det = GroupDetector(net=net, grid=grid, normalizer=norm, D=cfg.D, stride=stride,
+                            config={**asdict(cfg), "scene_centred": True}, history=history,
+                            max_people=cfg.max_people)
+        tuned = tune_decoders(det, val_frames if tune_frames is None else tune_frames)
+        det.history.update({"best_epoch": int(np.argmin(history["val_loss"])), "val_f1_tuned": tuned,
+                            "seconds": time.time() - t0})
+        return det
