@@ -262,7 +262,7 @@ def _check_frame(src, where, ids, xy, yaw):
     far = (np.abs(xy) > MAX_POSITION).any(axis=1) | (np.abs(yaw) > MAX_POSITION)
     if far.any():
         raise DatasetError(f"{src}: {where}: position or orientation beyond {MAX_POSITION:g} for id(s) "
-                           f"{ids[far].tolist()}")
+                           f"{ids[far].tolist()} (map coordinates: subtract a local origin near the people first)")
     _check_ids(src, where, ids)
 
 

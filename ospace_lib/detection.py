@@ -199,9 +199,14 @@ class Detector:
         Parameters
         ----------
         xy : array (P, 2)
-            Floor positions in metres.
+            Floor positions in metres, in one frame of the floor (x, y right-handed, as a
+            map's east and north). Pass everyone the tracker sees: people out of reach of
+            each other (6 m) change nothing of each other's groups (GCFF, the pair detector,
+            DANTE), or are refused (the heatmap detectors' grid or canvas).
         yaw : array (P,)
-            Orientations in radians.
+            The direction each person faces, in radians counter-clockwise from the x axis
+            (a person at ``xy`` looks along ``(cos yaw, sin yaw)``): a compass heading, measured
+            clockwise from north, is ``pi / 2 - heading`` here.
         T : {"2/3", "1"}, optional
             Use the decisions tuned for this match threshold (default :attr:`T`).
         room : ndarray (H, W, 3) uint8, optional

@@ -72,8 +72,9 @@ def wrap_angle(a):
     return np.where(w <= -np.pi, w + 2 * np.pi, w)
 
 
-#: The largest position (metres) or orientation (radians) a frame may hold: beyond it the
-#: pair features' squares overflow, and no room is a thousand kilometres wide.
+#: The largest position (metres) or orientation (radians) a frame may hold: no room is a
+#: thousand kilometres wide, and up to this offset the detectors that may move the floor
+#: give the same groups as at the origin (``tests/test_contract.py``).
 MAX_POSITION = 1e6
 
 
@@ -134,7 +135,9 @@ def check_positions(xy, yaw, *, where: str | None = None, check_units: bool = Tr
         raise ValueError("positions and orientations must be finite (no NaN or inf)")
     if np.any(np.abs(xy) > MAX_POSITION) or np.any(np.abs(yaw) > MAX_POSITION):
         raise ValueError(f"positions and orientations must lie within {MAX_POSITION:g} of 0 (metres, radians); "
-                         f"got {max(np.abs(xy).max(), np.abs(yaw).max()):g}")
+                         f"got {max(np.abs(xy).max(), np.abs(yaw).max()):.10g}. For map coordinates (UTM, say) "
+                         "subtract a local origin near the people first: the detectors read only where people "
+                         "stand relative to each other (the paper's model, relative to its room)")
     if check_units:
         for problem in units_problems(xy, yaw).values():
             warnings.warn(f"{where}: {problem}" if where else problem, UnitsWarning,

@@ -142,6 +142,8 @@ def test_moving_and_turning_the_floor(named, cocktail):
     turned = [f.replace(xy=f.xy @ R.T, yaw=f.yaw + a) for f in frames]
     if moves:
         assert det.predict_frames(moved) == base
+        # a robot's map frame, nearly as far from its origin as positions may be (MAX_POSITION)
+        assert det.predict_frames([f.replace(xy=f.xy + [9.9e5, -9.9e5]) for f in frames[::4]]) == base[::4]
         d0, d1 = det.predict(frames[7].xy, frames[7].yaw), det.predict(moved[7].xy, moved[7].yaw)
         assert np.allclose(d0.centres + [31.0, -12.5], d1.centres, atol=1e-4)
     if turns:
@@ -150,6 +152,24 @@ def test_moving_and_turning_the_floor(named, cocktail):
         # a detector bound to its training room says so when handed another room
         with pytest.raises(ValueError, match="trained for the room"):
             det.predict_frames(frames, room_extent=(0.0, 0.0, 99.0, 99.0))
+
+
+def test_people_out_of_reach_change_nothing(named, cocktail):
+    """A robot passes everyone its tracker sees: two people 20 m away (beyond any
+    o-space's reach) leave the others' groups as they were, or, for a detector bound to a
+    grid or canvas, are refused with a message, never silently regrouped."""
+    name, det = named
+    frames = _frames(cocktail)[::2]
+    far = [f.replace(ids=np.r_[f.ids, 901, 902], xy=np.r_[f.xy, [[f.xy[:, 0].max() + 20, 0.0],
+                                                                  [f.xy[:, 0].max() + 21, 0.0]]],
+                     yaw=np.r_[f.yaw, 0.0, np.pi]) for f in frames]
+    if name in ("anyroom", "paper"):
+        with pytest.raises(ValueError, match="canvas|room|grid"):
+            det.predict_frames(far)
+        return
+    base = det.predict_frames(frames)
+    got = [[g for g in gs if not {901, 902} & set(g)] for gs in det.predict_frames(far)]
+    assert got == base, name
 
 
 BAD = [

@@ -15,7 +15,8 @@ import pytest
 import ospace_lib
 from ospace_lib.baselines import gcff as G
 from ospace_lib.baselines.gcff import GCFF
-from ospace_lib.beyond.affinity import GCFF_GRID as G_GRID, PAIR_REACH, _pair_rows, _Neighbours, _gcff_labels, pair_features
+from ospace_lib.beyond.affinity import (GCFF_GRID as G_GRID, PAIR_REACH, _pair_rows, _people_around, _Neighbours,
+                                       _gcff_labels, pair_features)
 from ospace_lib.neighbourhoods import (close_pairs, components, neighbourhoods, predict_by_neighbourhood,
                                        synthetic_crowd)
 from ospace_lib.groups import labels_to_groups
@@ -82,8 +83,9 @@ def test_gcff_costs_and_features_are_the_same_bits(load_named):
     X, i, j = pair_features(f.xy, f.yaw, split=False)
     hood = _Neighbours(f.xy, 2.0)        # a small reach: far pairs take the whole-row path
     sel = np.arange(0, len(i), 3)
+    around = _people_around(_Neighbours(f.xy, PAIR_REACH).hood, i[sel], j[sel])
     rows = _pair_rows(f.xy, f.yaw, i[sel], j[sel], hood.ranks(i[sel], j[sel]), hood.ranks(j[sel], i[sel]),
-                      hood.nearest_of(np.r_[i[sel], j[sel]]), P, _gcff_labels(f.xy, f.yaw, G_GRID, 10))
+                      hood.nearest_of(np.r_[i[sel], j[sel]]), around, _gcff_labels(f.xy, f.yaw, G_GRID, 10))
     assert np.array_equal(rows, X[sel])
 
 

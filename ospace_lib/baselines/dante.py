@@ -12,9 +12,10 @@ description and the facts of its reference code (``docs/method.md``):
 2. **Dyad branch**: i and j pass through the same small per-person layers (1x1
    convolutions, i.e. one dense layer applied to each person: 16 then 64 units); their
    outputs are concatenated, i first (or, ``symmetric=True``, max-pooled over the two).
-3. **Context branch**: every other person of the frame passes through shared per-person
-   layers (64 then 128 units) and a max over them gives a vector independent of their
-   order and number. The reference fills a fixed number of slots, an empty slot with a
+3. **Context branch**: every other person of the frame within reach of the pair (their
+   neighbourhood, :data:`CONTEXT_REACH`; on the datasets, everyone) passes through shared
+   per-person layers (64 then 128 units) and a max over them gives a vector independent
+   of their order and number. The reference fills a fixed number of slots, an empty slot with a
    copy of a real other person so that the max is unchanged; here the max runs over the
    real people only (a mask), which is the same max without the copies. A pair alone in
    its frame has no context: its context vector is zero (the reference puts a dummy
@@ -66,6 +67,7 @@ from ..checkpoint import CheckpointError, build_detector, check_thresholds, regi
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 from ..metrics import T_ALL, T_CARD, Score, match_frame
+from ..neighbourhoods import neighbourhoods
 from ..validation import check_annotated, check_positions, frame_positions, naming_frame
 
 __all__ = ["pair_features", "mirror", "pair_targets", "dominant_sets", "groups_from_sets", "DanteDetector",
@@ -79,6 +81,11 @@ MAX_PEOPLE = 250
 #: Frames of more (pair, other person) cells than this are scored a block of pairs at a
 #: time: the network's widest layer then holds at most about 256 MB.
 BLOCK = 500_000
+#: Metres: a pair's context is the others of its neighbourhood, the people joined to i or j
+#: through anyone closer than this (on every frame of the four datasets, everyone else in
+#: the frame). People out of reach change nothing: in pair-centred metres, someone far
+#: away would dominate the context's max.
+CONTEXT_REACH = 6.0
 #: What each person is in pair-centred coordinates.
 FEATURES = ("x", "y", "cos", "sin")
 #: Replicator dynamics stop when no weight moves by more than this, or after this many
@@ -153,6 +160,23 @@ def _pair_rows(xy, yaw, i, j) -> tuple[np.ndarray, np.ndarray]:
     k = np.nonzero(others)[1].reshape(n, P - 2)
     context = feats[rows[:, None], k]
     return dyad, context
+
+
+def _context_mask(hood, i, j) -> np.ndarray:
+    """Which of each pair's context rows (:func:`_pair_rows`' order: everyone but i and j)
+    stand in i's or j's neighbourhood (``hood``: each person's neighbourhood label)."""
+    P, n = len(hood), len(i)
+    others = np.ones((n, P), dtype=bool)
+    rows = np.arange(n)
+    others[rows, i] = False
+    others[rows, j] = False
+    k = np.nonzero(others)[1].reshape(n, P - 2)
+    return (hood[k] == hood[i][:, None]) | (hood[k] == hood[j][:, None])
+
+
+def _hoods(xy) -> np.ndarray:
+    """Each person's neighbourhood label at :data:`CONTEXT_REACH`."""
+    return neighbourhoods(xy, None, CONTEXT_REACH)
 
 
 def mirror(features: np.ndarray) -> np.ndarray:
@@ -360,21 +384,26 @@ class _Examples:
     """Pair examples of many frames, packed for the network (context padded and masked)."""
 
     def __init__(self, frames, flip: bool = False, targets: bool = True):
-        dy, cx, ys, owner = [], [], [], []
-        self.sizes = []
+        dy, cx, ms, ys, owner = [], [], [], [], []
+        self.sizes, self.hoods, self.same = [], [], []   # the last two: frames of two or more
         for k, f in enumerate(frames):
-            d, c, _, _ = pair_features(f.xy, f.yaw, validate=False)
+            d, c, i, j = pair_features(f.xy, f.yaw, validate=False)
             self.sizes.append(f.n_people)
             if not len(d):
                 continue
+            hood = _hoods(f.xy)
+            self.hoods.append(hood)
+            self.same.append(hood[i] == hood[j])
             dy.append(d)
             cx.append(c)
+            ms.append(_context_mask(hood, i, j))
             owner.append(np.full(len(d), k))
             if targets:
                 ys.append(pair_targets(f))
         if flip and dy:
             dy = dy + [mirror(d) for d in dy]
             cx = cx + [mirror(c) for c in cx]
+            ms = ms + ms
             ys = ys + ys
             owner = owner + owner
         M = max([c.shape[1] for c in cx], default=0)
@@ -384,16 +413,21 @@ class _Examples:
         self.context = np.zeros((n, M, width), np.float32)
         self.mask = np.zeros((n, M), bool)
         at = 0
-        for d, c in zip(dy, cx):
+        for d, c, m in zip(dy, cx, ms):
             self.dyad[at:at + len(d)] = d
             self.context[at:at + len(d), :c.shape[1]] = c
-            self.mask[at:at + len(d), :c.shape[1]] = True
+            self.mask[at:at + len(d), :c.shape[1]] = m
             at += len(d)
         self.y = np.concatenate(ys).astype(np.float32) if ys else np.zeros(0, np.float32)
         self.owner = np.concatenate(owner) if owner else np.zeros(0, int)
 
     def __len__(self):
         return len(self.dyad)
+
+    def frame_hoods(self) -> list:
+        """Each frame's neighbourhood labels (None for a frame of fewer than two people)."""
+        hoods = iter(self.hoods)
+        return [next(hoods) if P >= 2 else None for P in self.sizes]
 
     def tensors(self):
         torch = _torch()
@@ -410,20 +444,29 @@ def _affinity_matrix(P: int, prob) -> np.ndarray:
     return 0.5 * (A + A.T)
 
 
-def _frame_sets(sizes, probs, tol, max_iter, support) -> list:
-    """Dominant sets of many frames, batched by frame size (the same sets as one frame at a time)."""
-    out = [None] * len(sizes)
+def _frame_sets(sizes, probs, tol, max_iter, support, hoods=None) -> list:
+    """Dominant sets of many frames, batched by frame size (the same sets as one frame at a
+    time), each neighbourhood of a frame (``hoods``: one label array a frame, or None) peeled
+    on its own: people out of reach of each other share no set, and do not change each
+    other's sets."""
+    out = [[] for _ in sizes]
     by_size = {}
     for k, P in enumerate(sizes):
-        by_size.setdefault(P, []).append(k)
-    for P, ks in by_size.items():
         if P < 2:
-            for k in ks:
-                out[k] = []
             continue
-        A = np.stack([_affinity_matrix(P, probs[k]) for k in ks])
-        for k, s in zip(ks, _peel(A, np.ones((len(ks), P), dtype=bool), tol, max_iter, support)):
-            out[k] = s
+        hood = None if hoods is None else np.asarray(hoods[k])
+        if hood is None or not len(hood) or hood.max() == 0:
+            by_size.setdefault(P, []).append((k, np.ones(P, dtype=bool)))
+        else:
+            for c in range(int(hood.max()) + 1):
+                if np.count_nonzero(hood == c) >= 2:
+                    by_size.setdefault(P, []).append((k, hood == c))
+    for P, entries in by_size.items():
+        mats = {k: _affinity_matrix(P, probs[k]) for k, _ in entries}
+        A = np.stack([mats[k] for k, _ in entries])
+        valid = np.stack([v for _, v in entries])
+        for (k, _), s in zip(entries, _peel(A, valid, tol, max_iter, support)):
+            out[k] = out[k] + s
     return out
 
 
@@ -624,7 +667,8 @@ class DanteDetector(Detector):
                                         for s in range(0, len(va), 8192)]) if len(va) else torch.zeros(0)
                     vloss = float(loss_fn(logits, vy)) if len(va) else 0.0
                 prob = torch.sigmoid(logits).double().numpy()
-                sets = _frame_sets(va.sizes, self._split(prob, va), self.ds_tol, self.ds_max_iter, self.ds_support)
+                sets = _frame_sets(va.sizes, self._split(prob, va), self.ds_tol, self.ds_max_iter, self.ds_support,
+                                   va.frame_hoods())
                 table = self._table(val, truth, sets)
                 f1 = {T: max(sc.values()) for T, sc in table.items()}
                 log["val_loss"].append(round(vloss, 5))
@@ -662,11 +706,13 @@ class DanteDetector(Detector):
 
     @staticmethod
     def _split(prob, ex: "_Examples") -> list:
-        """Per-frame slices of a flat array of pair probabilities."""
+        """Per-frame slices of a flat array of pair probabilities (0 for two people of
+        different neighbourhoods, as :meth:`_pair_probabilities` gives them)."""
         out, at = [], 0
+        same = iter(ex.same)
         for P in ex.sizes:
             k = P * (P - 1)
-            out.append(prob[at:at + k])
+            out.append(np.where(next(same), prob[at:at + k], 0.0) if k else prob[at:at + k])
             at += k
         return out
 
@@ -720,8 +766,9 @@ class DanteDetector(Detector):
     def _pair_probabilities(self, xy, yaw) -> np.ndarray:
         """Probability of each ordered pair (pair_features order) of checked arrays.
 
-        Every pair reads everyone else, so a frame of P people is P(P-1) rows of P-2
-        others: past :data:`MAX_PEOPLE` it is refused. A frame of more than
+        Every pair reads the others within reach (:data:`CONTEXT_REACH`), and two people
+        of different neighbourhoods, who cannot share an o-space, have probability 0. A
+        frame of P people is P(P-1) rows of P-2 others: past :data:`MAX_PEOPLE` it is refused. A frame of more than
         :data:`BLOCK` (row, other) cells is scored a block of rows at a time, which bounds
         the memory and not the time."""
         torch = _torch()
@@ -735,15 +782,16 @@ class DanteDetector(Detector):
         if not len(i):
             return np.zeros(0)
         step = len(i) if len(i) * (P - 2) <= BLOCK else max(1, BLOCK // (P - 2))
+        hood = _hoods(xy)
         out = []
         with torch.no_grad(), _torch_threads(self.threads):
             for a in range(0, len(i), step):
                 dyad, ctx = _pair_rows(xy, yaw, i[a:a + step], j[a:a + step])
-                mask = np.ones(ctx.shape[:2], dtype=bool)
+                mask = _context_mask(hood, i[a:a + step], j[a:a + step])
                 logits = self.net_(torch.from_numpy(dyad.astype(np.float32)),
                                    torch.from_numpy(ctx.astype(np.float32)), torch.from_numpy(mask))
                 out.append(torch.sigmoid(logits).double().numpy())
-        return np.concatenate(out)
+        return np.where(hood[i] == hood[j], np.concatenate(out), 0.0)
 
     def affinity(self, xy, yaw) -> np.ndarray:
         """The symmetric (P, P) affinity matrix of one frame (mean of the two orders; 1 on the diagonal)."""
@@ -761,8 +809,8 @@ class DanteDetector(Detector):
                 with naming_frame(f):
                     xy, yaw = frame_positions(f)
                     probs.append(self._pair_probabilities(xy, yaw))
-        return _frame_sets([f.n_people for f in frames], probs,
-                           self.ds_tol, self.ds_max_iter, self.ds_support)
+        return _frame_sets([f.n_people for f in frames], probs, self.ds_tol, self.ds_max_iter, self.ds_support,
+                           [_hoods(f.xy) for f in frames])
 
     def _check_T(self, T: str) -> str:
         if T not in self.thresholds_:
@@ -774,8 +822,7 @@ class DanteDetector(Detector):
         P = len(xy)
         prob = self._pair_probabilities(xy, yaw)
         A = _affinity_matrix(P, prob)
-        sets = _peel(A[None], np.ones((1, P), dtype=bool), self.ds_tol, self.ds_max_iter, self.ds_support)[0] \
-            if P >= 2 else []
+        sets = _frame_sets([P], [prob], self.ds_tol, self.ds_max_iter, self.ds_support, [_hoods(xy)])[0]
         groups = groups_from_sets(sets, self.thresholds_[T])
         aff = A.copy()
         np.fill_diagonal(aff, 1.0)

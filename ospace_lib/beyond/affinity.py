@@ -6,12 +6,14 @@ module learns the assignment directly, as DANTE does: a classifier scores every 
 people in a frame ("same group?"), and groups are the clusters of high affinity
 (average linkage, cut at a threshold tuned on validation frames for each T).
 
-A pair is described by quantities that do not change when the floor is moved, rotated
-or scaled to another room: distance, where each person looks relative to the other, the
-distance of their o-space proposals at several strides, neighbour ranks, and whether
-GCFF (:mod:`ospace_lib.baselines.gcff`) puts the two together for a grid of its
-parameters (the graph cut sees the whole frame, so this is each pair's context). So one
-model serves rooms of any size without a canvas or grid.
+A pair is described by quantities that do not change when the floor is moved or
+rotated: distance, where each person looks relative to the other, the distance of their
+o-space proposals at several strides, neighbour ranks, how many people stand in the
+pair's neighbourhood, and whether GCFF (:mod:`ospace_lib.baselines.gcff`) puts the two
+together for a grid of its parameters (the graph cut sees the whole neighbourhood, so
+this is each pair's context). So one model serves rooms of any size without a canvas or
+grid, and people out of reach of a pair change nothing about it: a robot may pass
+everyone its tracker sees, however far.
 
 The classifier is scikit-learn's gradient-boosted trees
 (:class:`~sklearn.ensemble.HistGradientBoostingClassifier`), seeded.
@@ -60,6 +62,10 @@ SMALL_FRAME = 12
 MAX_AFFINITY_PEOPLE = 20_000
 #: Strides (m) at which the distance of two people's o-space proposals is a feature.
 PROPOSAL_STRIDES = (0.5, 0.7, 0.9)
+#: ``n_people`` is the number of people in the pair's neighbourhood (people joined through
+#: anyone closer than :data:`PAIR_REACH`; for two people in different neighbourhoods, the
+#: people of both): on every frame of the four datasets and the synthetic scenes that is
+#: the whole frame, but people out of reach, a robot's view of a whole hall, do not count.
 FEATURES = (("distance", "facing_sum", "facing_product", "side_sum", "relative_orientation",
              "facing_min", "facing_max")
             + tuple(f"proposal_gap_{s}" for s in PROPOSAL_STRIDES)
@@ -128,7 +134,16 @@ def _frame_rows(xy, yaw, labels) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     np.fill_diagonal(D, np.inf)
     rank = np.argsort(np.argsort(D, axis=1, kind="stable"), axis=1, kind="stable")
     nearest = D.min(axis=1)
-    return _pair_rows(xy, yaw, i, j, rank[i, j], rank[j, i], nearest, P, labels), i, j
+    hood = components(P, *close_pairs(xy, PAIR_REACH)[:2])
+    return _pair_rows(xy, yaw, i, j, rank[i, j], rank[j, i], nearest, _people_around(hood, i, j), labels), i, j
+
+
+def _people_around(hood, i, j) -> np.ndarray:
+    """The ``n_people`` feature of the pairs ``(i, j)`` (see :data:`FEATURES`), given each
+    person's neighbourhood label ``hood``."""
+    size = np.bincount(hood)
+    a, b = hood[i], hood[j]
+    return np.where(a == b, size[a], size[a] + size[b]).astype(float)
 
 
 def _gcff_labels(xy, yaw, grid: tuple, gcff_iter: int) -> list:
@@ -143,11 +158,11 @@ def _gcff_labels(xy, yaw, grid: tuple, gcff_iter: int) -> list:
         raise ValueError(f"the pair detector's GCFF features: {e}") from None
 
 
-def _pair_rows(xy, yaw, i, j, rank_ij, rank_ji, nearest, P, labels) -> np.ndarray:
-    """The feature rows (:data:`FEATURES`) of the pairs ``(i[k], j[k])`` of one frame of
-    ``P`` people, given the frame's neighbour ranks of the pairs (``rank_ij``: j's rank
-    among i's neighbours by distance), each person's nearest-neighbour distance and the
-    GCFF labels of each setting. Every number is an elementwise function of those, so a
+def _pair_rows(xy, yaw, i, j, rank_ij, rank_ji, nearest, people, labels) -> np.ndarray:
+    """The feature rows (:data:`FEATURES`) of the pairs ``(i[k], j[k])`` of one frame,
+    given the frame's neighbour ranks of the pairs (``rank_ij``: j's rank among i's
+    neighbours by distance), each person's nearest-neighbour distance, the people around
+    each pair (:func:`_people_around`) and the GCFF labels of each setting. Every number is an elementwise function of those, so a
     pair's row is the same bits whichever other pairs are computed with it."""
     d = xy[j] - xy[i]
     dist = np.linalg.norm(d, axis=1) + 1e-9
@@ -160,7 +175,7 @@ def _pair_rows(xy, yaw, i, j, rank_ij, rank_ji, nearest, P, labels) -> np.ndarra
     heading = np.c_[np.cos(yaw), np.sin(yaw)]
     for s in PROPOSAL_STRIDES:
         f.append(np.linalg.norm((xy[i] + s * heading[i]) - (xy[j] + s * heading[j]), axis=1))
-    f += [np.minimum(rank_ij, rank_ji), np.maximum(rank_ij, rank_ji), np.full(len(i), P),
+    f += [np.minimum(rank_ij, rank_ji), np.maximum(rank_ij, rank_ji), people,
           dist / (np.minimum(nearest[i], nearest[j]) + 1e-6)]
     for lab in labels:
         f.append((lab[i] == lab[j]).astype(float))
@@ -195,6 +210,7 @@ class _Neighbours:
         self.nearest = np.full(self.P, np.inf)
         has = cnt > 0
         self.nearest[has] = dd[start[has]]
+        self.hood = components(self.P, self.i, self.j)
 
     def _row(self, a):
         row = np.linalg.norm(self.xy[a] - self.xy, axis=1)
@@ -728,7 +744,8 @@ class AffinityDetector(Detector):
 
     def _pair_prob(self, xy, yaw, i, j, hood, labels):
         near = hood.nearest_of(np.r_[i, j])
-        X = _pair_rows(xy, yaw, i, j, hood.ranks(i, j), hood.ranks(j, i), near, len(xy), labels)
+        X = _pair_rows(xy, yaw, i, j, hood.ranks(i, j), hood.ranks(j, i), near, _people_around(hood.hood, i, j),
+                       labels)
         return self._probabilities(X)
 
     def _link(self, xy, yaw, i, j, prob, hood, labels, thr, late=None):
@@ -772,9 +789,9 @@ class AffinityDetector(Detector):
         together are scored, and the pairs farther apart that linkage needs (``extras["affinity"]``
         is 0 for the others); GCFF runs
         neighbourhood by neighbourhood (its exact split); the frame-level features are
-        those of the whole frame (``n_people`` is everyone, neighbour ranks and the
-        nearest neighbour are found among the people within reach, where they lie, or
-        on the whole row of distances); and average linkage runs on each connected
+        those of the whole frame (``n_people`` counts the pair's neighbourhood, neighbour
+        ranks and the nearest neighbour are found among the people within reach, where
+        they lie, or on the whole row of distances); and average linkage runs on each connected
         component of the pairs above the cut. Each of these gives the whole frame's
         numbers bit for bit, but one: a pair not scored is taken to be below the cut.
         That is not provable from the trees (their leaves allow high scores at any
