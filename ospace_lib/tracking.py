@@ -8,6 +8,10 @@ for each it gives the groups with an id each and the events of that frame:
 * ``joined`` / ``left``: a person entered or quit a group that keeps its id;
 * ``dissolved``: a group of the previous frame with no successor.
 
+The detector sees each frame's people sorted by their ids, so the groups do not depend
+on the order in which perception lists them (GCFF's graph cut, and the pair detector that
+reads it, can answer otherwise for the same people in another order).
+
 **Ids.** Each group of the frame is matched to a group of the previous frame by its
 members (people are known by their tracker ids): the pairs with the highest Jaccard
 overlap first, each group matched at most once, an overlap of at least
@@ -354,6 +358,11 @@ class GroupTracker:
         self._check_units(where, frame, xy, yaw)
         if self._average is not None:
             xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {where!r}", check_units=False)
+        order = np.argsort(ids, kind="stable")
+        if np.any(order != np.arange(len(ids))):
+            # people by id: GCFF's graph cut, and so the pair detector, can answer otherwise
+            # for the same people in another order (benchmarks/person_order.py)
+            ids, xy, yaw = [ids[k] for k in order], xy[order], yaw[order]
         from .datasets import Frame
 
         now = Frame(timestamp=where, ids=ids, xy=xy, yaw=yaw, check_units=False)

@@ -230,6 +230,26 @@ def test_causal_output_at_t_does_not_depend_on_later_frames(cocktail):
                 GroupTracker(MODEL, smooth=smooth, memory=memory).run(later)][:20] == full[:20]
 
 
+def test_the_order_people_come_in_changes_nothing(load_named):
+    """A robot's perception lists people in any order: the tracker hands the detector each
+    frame sorted by id, so ids, groups and events are those of the sorted frames, even for
+    frames where the detector alone answers otherwise in another order."""
+    import ospace_lib
+
+    det = ospace_lib.pretrained()
+    frames = load_named("CoffeeBreak/Seq1").frames[:30]
+    rng = np.random.default_rng(0)
+    shuffled = []
+    for f in frames:
+        p = rng.permutation(f.n_people)
+        shuffled.append(f.replace(ids=f.ids[p], xy=f.xy[p], yaw=f.yaw[p]))
+    assert any(sorted(map(sorted, a)) != sorted(map(sorted, b))     # the detector alone does depend on it
+               for a, b in zip(det.predict_frames(frames), det.predict_frames(shuffled)))
+    for kw in ({}, {"margin": 0.1}, {"average": 3}):
+        want = [fr.record() for fr in GroupTracker(det, **kw).run(frames)]
+        assert [fr.record() for fr in GroupTracker(det, **kw).run(shuffled)] == want, kw
+
+
 def test_the_tracker_wraps_any_detector():
     with pytest.raises(ValueError, match="Detector"):
         GroupTracker(object())
