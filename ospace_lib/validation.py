@@ -32,8 +32,10 @@ __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "Unit
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
 #: distance to their nearest neighbour) is above this many metres look like centimetres.
-#: People in a room stand about 0.5 to 3 m from their nearest neighbour.
-CM_SUSPECT_M = 10.0
+#: People in a room stand about 0.5 to 3 m from their nearest neighbour, so in
+#: centimetres 50 or more; in metres, a robot may see a few people far apart (10 or 20 m
+#: in a hall), who are in no group and must not be told to divide by 100.
+CM_SUSPECT_M = 25.0
 
 #: Orientations look like degrees when one is larger in magnitude than this (radians)
 #: and all of them are whole numbers, or, for fractional ones, when nearly all of them
@@ -268,7 +270,7 @@ def units_problems(xy, yaw) -> dict[str, str]:
     Two heuristics, each cheap and silent on every frame of the four published datasets:
 
     * centimetres: the median over people of the distance to their nearest neighbour is
-      over :data:`CM_SUSPECT_M` (10 m). Needs two people or more.
+      over :data:`CM_SUSPECT_M` (25 m). Needs two people or more.
     * degrees: some ``|yaw|`` is over :data:`DEG_SUSPECT_RAD` (2 pi + 0.01) and every
       orientation is a whole number, or 90 % of them are over it and one is over
       :data:`DEG_FRACTIONAL_SUSPECT` (45): fractional degrees. Unwrapped radians a few

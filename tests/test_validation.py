@@ -99,7 +99,8 @@ def test_metres_and_radians_raise_no_warning():
         check_positions(XY, YAW)
         check_positions(XY * 5, YAW + 2 * np.pi)      # 7 m apart; radians a turn off, not whole numbers
         check_positions(XY, [0.0, 1.0, 3.0])          # whole numbers, but all within 2 pi
-        check_positions([[0.0, 0.0], [9.0, 0.0]], [0, 0])    # two people 9 m apart: under 10 m
+        check_positions([[0.0, 0.0], [9.0, 0.0]], [0, 0])    # two people 9 m apart: under 25 m
+        check_positions([[0.0, 0.0], [20.0, 0.0]], [0, np.pi])  # or 20 m, in a hall: metres, alone
         check_positions([[5000.0, 3000.0]], [0.0])    # one person: no neighbour to judge by
         check_positions([], [])
         Frame(timestamp=0, ids=[1, 2, 3], xy=XY, yaw=YAW + [2 * np.pi, -2 * np.pi, 4 * np.pi])
@@ -107,7 +108,7 @@ def test_metres_and_radians_raise_no_warning():
 
 
 def test_the_heuristics_thresholds():
-    # the median over people of the distance to the nearest neighbour, against 10 m
+    # the median over people of the distance to the nearest neighbour, against 25 m
     assert units_problems(XY * 100, YAW).keys() == {"centimetres"}
     just_over = np.array([[0.0, 0.0], [CM_SUSPECT_M * 1.01, 0.0]])
     assert "centimetres" in units_problems(just_over, [0, 0])
@@ -133,7 +134,7 @@ def test_the_heuristics_thresholds():
     assert not units_problems(grid, np.zeros(600)) and units_problems(grid * 100, np.zeros(600))
     both = units_problems(XY * 100, [0, 90, 180])
     assert both.keys() == {"centimetres", "degrees"}
-    assert both["centimetres"].startswith(UNIT_FIXES["centimetres"]) and "over 10 m" in both["centimetres"]
+    assert both["centimetres"].startswith(UNIT_FIXES["centimetres"]) and "over 25 m" in both["centimetres"]
     assert both["degrees"].startswith(UNIT_FIXES["degrees"]) and "180" in both["degrees"]
 
 
