@@ -86,7 +86,8 @@ def encode_scenes(frames: Sequence, normalizer: Normalizer, max_people: int = MA
         if p > max_people:
             where = f"{source}: " if source else ""
             raise SlotError(where + _which(f, f"{p} people, more than the {max_people} slots of the scene; "
-                                              f"build the model with max_people >= {p}"))
+                                              f"train with max_people >= {p}, or run a trained model on each "
+                                              "neighbourhood (ospace_lib.neighbourhoods.predict_by_neighbourhood)"))
         if p:
             feats[k, :p, :2] = normalizer.transform(f.xy)
             feats[k, :p, 2:] = yaw_one_hot(f.yaw)

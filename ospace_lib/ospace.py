@@ -190,5 +190,7 @@ def scene_offset(xy, canvas: float) -> np.ndarray:
     lo, hi = xy.min(0), xy.max(0)
     if np.any(hi - lo > canvas - 1.0):
         raise ValueError(f"the people span {np.round(hi - lo, 1).tolist()} m, more than the "
-                         f"{canvas:g} m canvas (less a 0.5 m margin) of this detector")
+                         f"{canvas:g} m canvas (less a 0.5 m margin each side) of this detector; run it on each "
+                         "neighbourhood (ospace_lib.neighbourhoods.predict_by_neighbourhood), or use the pair "
+                         "detector (ospace_lib.pretrained()), which takes rooms of any size")
     return canvas / 2 - (lo + hi) / 2

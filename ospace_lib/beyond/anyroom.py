@@ -80,7 +80,10 @@ def _pack(frames, max_people, source=""):
     if p > max_people:
         k = next(i for i, f in enumerate(frames) if f.n_people > max_people)
         raise SlotError(f"{source}: " + _which(frames[k], f"{frames[k].n_people} people, "
-                                                          f"more than the {max_people} slots"))
+                                                          f"more than the {max_people} slots; run it on each "
+                                                          "neighbourhood (ospace_lib.neighbourhoods."
+                                                          "predict_by_neighbourhood), or use the pair detector "
+                                                          "(ospace_lib.pretrained()), which takes crowds"))
     xy = np.zeros((n, p, 2), np.float32)
     yaw = np.zeros((n, p), np.float32)
     mask = np.zeros((n, p), bool)
