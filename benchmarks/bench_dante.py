@@ -8,7 +8,7 @@ frames). The load average is printed beside the times: on a shared machine the s
 run can take several times longer, so read the seconds per epoch with it. Exits
 non-zero when the training target is missed. ``--crowd 100,200`` also times one frame
 of a seeded synthetic crowd of each size and the process's peak memory after it: every
-pair reads everyone else, so the cost grows as P^3 and frames past ``MAX_PEOPLE`` (250)
+pair reads everyone else within reach (in a dense crowd, everyone), so the cost grows as P^3 and frames past ``MAX_PEOPLE`` (250)
 are refused; no target is set.
 
     python benchmarks/bench_dante.py [--threads N] [--data NAME] [--fold K] [--crowd SIZES]
