@@ -76,7 +76,7 @@ __all__ = ["pair_features", "mirror", "pair_targets", "dominant_sets", "groups_f
 #: The ``kind`` in a DANTE checkpoint's manifest.
 CHECKPOINT_KIND = "ospace-dante"
 #: The most people in a frame DANTE scores (see ``DanteDetector._pair_probabilities``):
-#: its cost grows as P^3, about 30 s at 200 people on one core.
+#: its cost grows as P^3, about 22 s at 200 people on one core (`benchmarks/bench_dante.py --crowd`).
 MAX_PEOPLE = 250
 #: Frames of more (pair, other person) cells than this are scored a block of pairs at a
 #: time: the network's widest layer then holds at most about 256 MB.
