@@ -746,7 +746,9 @@ class DanteDetector(Detector):
     def tune(self, frames: Sequence) -> dict:
         """Choose each T's cohesion threshold by F1 on annotated ``frames``; returns ``{T: {thr: F1}}``.
 
-        Ties go to the threshold nearest 0.5.
+        In place (the step of :meth:`fit` that reads the validation frames), unlike
+        ``GCFF.tune``, which returns a new GCFF: ``copy.deepcopy`` the detector first to
+        keep it as it is. Ties go to the threshold nearest 0.5.
         """
         frames = check_annotated(as_frames(frames), "the cut is tuned on labelled frames")
         if not frames:

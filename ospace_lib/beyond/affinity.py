@@ -604,7 +604,12 @@ class AffinityDetector(Detector):
         return self
 
     def tune(self, frames: Sequence, cache: FeatureCache | None = None) -> dict:
-        """Choose each T's threshold by F1 on annotated ``frames``; returns ``{T: {thr: F1}}``."""
+        """Choose each T's threshold by F1 on annotated ``frames``; returns ``{T: {thr: F1}}``.
+
+        This detector's cuts change in place (the step of :meth:`fit` that reads the
+        validation frames), unlike ``GCFF.tune``, which returns a new GCFF: for a new
+        detector tuned to a room, leaving this one as it is, use :meth:`adapt`.
+        """
         frames = check_annotated(frames, "the cut is tuned on labelled frames")
         if not frames:
             raise ValueError("no frames to tune the cut on")
