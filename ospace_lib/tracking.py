@@ -66,6 +66,7 @@ The command line: ``python -m ospace_lib track --data CocktailParty --out track.
 
 from __future__ import annotations
 
+import copy
 import datetime as _dt
 import json
 import numbers
@@ -106,7 +107,7 @@ class TrackedFrame:
         """The JSON line's content."""
         return {"timestamp": self.timestamp,
                 "groups": [{"id": g.id, "members": list(g.members)} for g in self.groups],
-                "events": [dict(e) for e in self.events]}
+                "events": copy.deepcopy(self.events)}
 
     @property
     def member_groups(self) -> list:
@@ -211,6 +212,8 @@ def _time_key(timestamp):
         return "a date and time", np.datetime64(timestamp, "D")
     if isinstance(timestamp, _dt.timedelta):
         return "a time span", np.timedelta64(timestamp)
+    if isinstance(timestamp, _dt.time):
+        return "a time of day", timestamp
     return None
 
 
@@ -318,8 +321,9 @@ class GroupTracker:
         timestamp that can be ordered is later than the last one tracked: a tracker takes
         each moment once, in time order (:meth:`reset` to start again). Timestamps that can
         be ordered are finite numbers (or strings that spell one, as files do), dates and
-        times (``datetime``, ``numpy.datetime64``) and time spans (``timedelta``,
-        ``numpy.timedelta64``); every frame's must then be of the same kind. Frames with
+        times (``datetime``, ``numpy.datetime64``; one with a time zone is not ordered
+        against one without), times of day (``datetime.time``) and time spans
+        (``timedelta``, ``numpy.timedelta64``); every frame's must then be of the same kind. Frames with
         anything else (None, a label) cannot be ordered and are taken in the order given."""
         key = _time_key(timestamp)
         if key is not None and self._last is not None:

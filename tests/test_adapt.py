@@ -199,6 +199,10 @@ def test_the_online_rule_is_calibrate_on_the_frames_seen_so_far(cp_only, load_na
     assert follows.T == "2/3"
     det.T = "1"
     assert follows.T == "1" and OnlineCalibration(det, T="2/3").T == "2/3"
+    follows.T = "2/3"                 # a T of its own, then the detector's again
+    assert follows.T == "2/3" and det.T == "1"
+    follows.T = None
+    assert follows.T == "1"
 
 
 def test_sweep_cuts_matches_predict_frames(cp_only, load_named):

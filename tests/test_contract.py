@@ -154,22 +154,32 @@ def test_moving_and_turning_the_floor(named, cocktail):
             det.predict_frames(frames, room_extent=(0.0, 0.0, 99.0, 99.0))
 
 
-def test_people_out_of_reach_change_nothing(named, cocktail):
-    """A robot passes everyone its tracker sees: two people 20 m away (beyond any
-    o-space's reach) leave the others' groups as they were, or, for a detector bound to a
-    grid or canvas, are refused with a message, never silently regrouped."""
+def test_people_out_of_reach_change_nothing(named, cocktail, load_named):
+    """A robot passes everyone its tracker sees: a lone passer-by 20 m away, or a whole
+    other gathering 30 m away, leaves the others' groups as they were (GCFF, the pair
+    detector, DANTE), or, for a detector bound to a grid or canvas, is refused with a
+    message, never silently regrouped. SALSA's frames (18 people, doubled to 36) take the
+    pair detector's and GCFF's neighbourhood paths, Cocktail Party's their whole-frame ones."""
     name, det = named
-    frames = _frames(cocktail)[::2]
-    far = [f.replace(ids=np.r_[f.ids, 901, 902], xy=np.r_[f.xy, [[f.xy[:, 0].max() + 20, 0.0],
-                                                                  [f.xy[:, 0].max() + 21, 0.0]]],
-                     yaw=np.r_[f.yaw, 0.0, np.pi]) for f in frames]
+    # Cocktail Party's frames 11, 42, 43, 125 and 226: where GCFF's graph cut, run on the
+    # whole frame, had pulled a member out of a group towards the far people's centres
+    frames = (_frames(cocktail)[::2] + [cocktail.frames[k] for k in (11, 42, 43, 125, 226)]
+              + list(load_named("SALSA").frames[::120]))
+
+    def lone(f):
+        return f.replace(ids=np.r_[f.ids, 901], xy=np.r_[f.xy, [[f.xy[:, 0].max() + 20, 0.0]]], yaw=np.r_[f.yaw, 0.0])
+
+    def gathering(f):
+        return f.replace(ids=np.r_[f.ids, f.ids + 1000], xy=np.r_[f.xy, f.xy + [30.0, 0.0]], yaw=np.r_[f.yaw, f.yaw])
+
     if name in ("anyroom", "paper"):
         with pytest.raises(ValueError, match="canvas|room|grid"):
-            det.predict_frames(far)
+            det.predict_frames([gathering(f) for f in frames[:3]])
         return
     base = det.predict_frames(frames)
-    got = [[g for g in gs if not {901, 902} & set(g)] for gs in det.predict_frames(far)]
-    assert got == base, name
+    for add in (lone, gathering):
+        got = [[g for g in gs if max(g) < 900] for gs in det.predict_frames([add(f) for f in frames])]
+        assert got == base, (name, add.__name__)
 
 
 BAD = [
@@ -318,6 +328,10 @@ def test_training_and_loading_leave_the_callers_random_streams_alone(cocktail, t
         unchanged(f"loading {name}")
     ospace_lib.pretrained("anyroom")
     unchanged('pretrained("anyroom")')
+    from ospace_lib.model import RoomEncoder
+
+    RoomEncoder()._backbone()                 # the frozen MobileNet, built to take the shipped weights
+    unchanged("building the room encoder's MobileNet")
     # and the seeds inside still make training deterministic
     again = fit(frames, val, cocktail.extent, None, TrainConfig(epochs=1, seed=0, flips=False), progress=False)
     np.testing.assert_array_equal(again.predict(frames[0].xy, frames[0].yaw).extras["heatmap"],

@@ -166,7 +166,8 @@ def test_dates_times_and_time_spans_are_ordered_too():
     stamps = {"datetime64": [t0, t0 + np.timedelta64(200, "ms")],
               "datetime": [dt.datetime(2026, 12, 24, 10), dt.datetime(2026, 12, 24, 10, 0, 1)],
               "mixed date kinds": [dt.datetime(2026, 12, 24, 10), t0 + np.timedelta64(1, "s")],
-              "timedelta": [np.timedelta64(5, "s"), dt.timedelta(seconds=6)]}
+              "timedelta": [np.timedelta64(5, "s"), dt.timedelta(seconds=6)],
+              "time of day": [dt.time(9, 59), dt.time(10, 0)]}
     for kind, (a, b) in stamps.items():
         tr = GroupTracker(MODEL)
         tr.update(_record(a, [1, 2, 3]))
@@ -213,8 +214,9 @@ def test_a_tracker_refuses_frames_it_cannot_take():
     nxt = tr.observe(11, [1, 2, 3], [(1, 2)])
     assert [g.id for g in nxt.groups] == [g.id for g in first.groups] and nxt.events == []
     rec = first.record()            # a JSON line's content: editing it leaves the frame as it was
+    rec["events"][0]["members"].append(99)
     rec["events"].clear()
-    assert first.events and first.record()["events"] == first.events
+    assert first.events and first.record()["events"] == first.events and 99 not in first.events[0]["members"]
 
 
 def test_causal_output_at_t_does_not_depend_on_later_frames(cocktail):

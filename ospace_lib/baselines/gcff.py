@@ -44,6 +44,13 @@ the published scores; see ``tests/test_gcff.py``):
   *not* reproduce the published scores (Cocktail Party F1 0.855 / 0.646 instead of
   0.848 / 0.640; Coffee Break Seq1 0.768 / 0.471 instead of 0.770 / 0.451).
 
+People out of reach of each other (farther apart than :data:`FRAME_REACH`, 6 m, through
+everyone between them) are solved as separate frames, whatever ``split`` says: on one
+frame the graph cut lets a person whose own o-space is occluded take any centre left,
+however far, so a passer-by 20 m away could pull a member out of a group. Every
+annotated frame of the datasets is one such group of people, so this changes none of
+their partitions.
+
 Neighbourhoods (``split=True``, the default with the expansion solver): a crowd is
 solved neighbourhood by neighbourhood, with the same partition as the whole frame. The
 bound: in any solve, person k can take label ``mu`` (or, as a member of a label that
@@ -112,6 +119,12 @@ _MAX_CYCLES = 1000
 #: First guess of the neighbourhoods: people whose o-space proposals are closer than
 #: ``REACH_FACTOR * sqrt(mdl)`` share one (see "Neighbourhoods" in the module docstring).
 REACH_FACTOR = 1.5
+#: Metres: people out of reach of each other (farther apart than this, through everyone
+#: between them) are solved as separate frames. Within one frame the graph cut lets a
+#: person whose own o-space is occluded take any centre that is left, however far: a
+#: lone passer-by 20 m away could pull a member out of a group. Every annotated frame of
+#: the four datasets is one such neighbourhood, so the published scores are unchanged.
+FRAME_REACH = 6.0
 #: Up to this many people every setting is solved on the whole frame, all settings in
 #: one dense pass (:func:`_run_small`), without splitting or certifying (the same partitions: nothing is
 #: split); larger frames are split into neighbourhoods first.
@@ -385,11 +398,15 @@ class GCFF(Detector):
     # internals (centimetres)
 
     def _segment(self, xy, yaw) -> np.ndarray:
+        if len(xy) < 2:
+            return np.zeros(len(xy), dtype=np.int64)
+        return _apart(xy, lambda idx: [self._segment_one(xy[idx], yaw[idx])])[0]
+
+    def _segment_one(self, xy, yaw) -> np.ndarray:
+        """:meth:`_segment` of people within reach of each other (:data:`FRAME_REACH`)."""
         P = len(xy)
-        if P == 0:
-            return np.zeros(0, dtype=np.int64)
-        if P == 1:
-            return np.zeros(1, dtype=np.int64)
+        if P < 2:
+            return np.zeros(P, dtype=np.int64)
         if self.solver == "exact" and P > MAX_EXACT_LABELS:
             raise ValueError(
                 f"solver='exact' handles at most {MAX_EXACT_LABELS} people, got {P}; use solver='expansion'"
@@ -871,9 +888,32 @@ def _run_small(PX, PY, QX, QY, hs, max_iter):
     return [np.asarray(x, dtype=np.int64) for x in seg]
 
 
+def _apart(xy, solve) -> list:
+    """``solve(idx)`` (a list of label arrays, one a setting, for the people ``idx``) run on
+    each group of people within reach of each other (:data:`FRAME_REACH`), the labels of
+    each group after those of the groups before it; one call when the frame is one group."""
+    from ..neighbourhoods import close_pairs, components
+
+    P = len(xy)
+    hood = components(P, *close_pairs(xy, FRAME_REACH)[:2]) if P >= 2 else np.zeros(P, dtype=np.int64)
+    if P < 2 or hood.max() == 0:
+        return solve(np.arange(P))
+    parts = [(idx, solve(idx)) for idx in _members(hood)]
+    out = []
+    for s in range(len(parts[0][1])):
+        lab, at = np.empty(P, dtype=np.int64), 0
+        for idx, labs in parts:
+            local = np.asarray(labs[s], dtype=np.int64)
+            lab[idx] = local + at
+            at += int(local.max()) + 1 if len(local) else 0
+        out.append(lab)
+    return out
+
+
 def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
     """GCFF's labels of one frame for each ``(stride, mdl)`` of ``settings``, neighbourhood
-    by neighbourhood; the same partitions as :meth:`GCFF._segment` on the whole frame.
+    by neighbourhood; the same partitions as :meth:`GCFF._segment` (people out of reach of
+    each other, :data:`FRAME_REACH`, solved as separate frames, the rest as a whole).
 
     For each setting the frame is split into the connected components of "o-space
     proposals closer than ``reach_factor * sqrt(mdl)``"; the components are solved
@@ -883,6 +923,12 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
     of another component, ``H_k`` the largest cost k held in its own solves. Where the
     check fails the components are merged and solved again (at worst: the whole frame).
     """
+    return _apart(xy, lambda idx: _split_segments_one(xy[idx], yaw[idx], settings, max_iter, reach_factor)
+                  if len(idx) >= 2 else [np.zeros(len(idx), dtype=np.int64) for _ in settings])
+
+
+def _split_segments_one(xy, yaw, settings, max_iter, reach_factor=None):
+    """:func:`_split_segments` of people within reach of each other (:data:`FRAME_REACH`)."""
     from ..neighbourhoods import close_pairs, components
 
     reach_factor = REACH_FACTOR if reach_factor is None else reach_factor

@@ -324,6 +324,10 @@ class OnlineCalibration:
         ``T`` at each update (so that ``det.T = "1"`` is followed, as a plain tracker does)."""
         return self._T if self._T is not None else self.detector.T
 
+    @T.setter
+    def T(self, value) -> None:
+        self._T = None if value is None else t_key(value)
+
     def reset(self) -> None:
         """Forget every frame seen (the detector's own cuts again)."""
         det = self.detector
