@@ -88,8 +88,10 @@ class RoomEncoder:
             digest = hashlib.sha256(data).hexdigest()
             if digest != MOBILENET_SHA256:
                 raise MobileNetWeightsError(f"{path}: SHA-256 {digest} is not the published {MOBILENET_SHA256}")
-            with torch.random.fork_rng(devices=[]):   # the weights are the file's: leave torch's stream alone
-                net = mobilenet_v2(weights=None)
+            # built from torch's global stream, though the weights are then the file's: the
+            # paper's training recipe builds it inside its seeded block, so its networks'
+            # first weights, and the detectors trained from them, depend on this draw
+            net = mobilenet_v2(weights=None)
             net.load_state_dict(torch.load(io.BytesIO(data), map_location="cpu", weights_only=True))
             self._cnn = net.features[: self.block].eval()
             for p in self._cnn.parameters():

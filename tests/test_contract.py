@@ -328,10 +328,8 @@ def test_training_and_loading_leave_the_callers_random_streams_alone(cocktail, t
         unchanged(f"loading {name}")
     ospace_lib.pretrained("anyroom")
     unchanged('pretrained("anyroom")')
-    from ospace_lib.model import RoomEncoder
-
-    RoomEncoder()._backbone()                 # the frozen MobileNet, built to take the shipped weights
-    unchanged("building the room encoder's MobileNet")
+    # (building the room encoder's MobileNet outside training does draw from torch's stream:
+    # the paper's recipe builds it inside its seeded block, and its trained detectors depend on it)
     # and the seeds inside still make training deterministic
     again = fit(frames, val, cocktail.extent, None, TrainConfig(epochs=1, seed=0, flips=False), progress=False)
     np.testing.assert_array_equal(again.predict(frames[0].xy, frames[0].yaw).extras["heatmap"],
