@@ -154,23 +154,25 @@ def _pair_rows(xy, yaw, i, j) -> tuple[np.ndarray, np.ndarray]:
     feats = np.stack([x, y, cos, sin], axis=-1)                   # (n, P, 4)
     rows = np.arange(n)
     dyad = np.stack([feats[rows, i], feats[rows, j]], axis=1)
-    others = np.ones((n, P), dtype=bool)
-    others[rows, i] = False
-    others[rows, j] = False
-    k = np.nonzero(others)[1].reshape(n, P - 2)
-    context = feats[rows[:, None], k]
+    context = feats[rows[:, None], _others(P, i, j)]
     return dyad, context
 
 
-def _context_mask(hood, i, j) -> np.ndarray:
-    """Which of each pair's context rows (:func:`_pair_rows`' order: everyone but i and j)
-    stand in i's or j's neighbourhood (``hood``: each person's neighbourhood label)."""
-    P, n = len(hood), len(i)
+def _others(P, i, j) -> np.ndarray:
+    """``(n, P - 2)``: for each pair ``(i, j)`` of a frame of ``P`` people, everyone else,
+    in the order of the frame (the order of a pair's context rows)."""
+    n = len(i)
     others = np.ones((n, P), dtype=bool)
     rows = np.arange(n)
     others[rows, i] = False
     others[rows, j] = False
-    k = np.nonzero(others)[1].reshape(n, P - 2)
+    return np.nonzero(others)[1].reshape(n, P - 2)
+
+
+def _context_mask(hood, i, j) -> np.ndarray:
+    """Which of each pair's context rows (:func:`_others`) stand in i's or j's
+    neighbourhood (``hood``: each person's neighbourhood label)."""
+    k = _others(len(hood), i, j)
     return (hood[k] == hood[i][:, None]) | (hood[k] == hood[j][:, None])
 
 
@@ -765,14 +767,15 @@ class DanteDetector(Detector):
         if self.net_ is None:
             raise RuntimeError("this DanteDetector is not fitted yet: call fit() or load a checkpoint")
 
-    def _pair_probabilities(self, xy, yaw) -> np.ndarray:
+    def _pair_probabilities(self, xy, yaw, hood=None) -> np.ndarray:
         """Probability of each ordered pair (pair_features order) of checked arrays.
 
         Every pair reads the others within reach (:data:`CONTEXT_REACH`), and two people
         of different neighbourhoods, who cannot share an o-space, have probability 0. A
         frame of P people is P(P-1) rows of P-2 others: past :data:`MAX_PEOPLE` it is refused. A frame of more than
         :data:`BLOCK` (row, other) cells is scored a block of rows at a time, which bounds
-        the memory and not the time."""
+        the memory and not the time. ``hood``: the frame's :func:`_hoods`, when the
+        caller has them already."""
         torch = _torch()
         self._fitted()
         P = len(xy)
@@ -784,7 +787,7 @@ class DanteDetector(Detector):
         if not len(i):
             return np.zeros(0)
         step = len(i) if len(i) * (P - 2) <= BLOCK else max(1, BLOCK // (P - 2))
-        hood = _hoods(xy)
+        hood = _hoods(xy) if hood is None else hood
         out = []
         with torch.no_grad(), _torch_threads(self.threads):
             for a in range(0, len(i), step):
@@ -805,14 +808,14 @@ class DanteDetector(Detector):
     def frame_sets(self, frames) -> list:
         """The dominant sets (members, cohesion) of each frame."""
         frames = as_frames(frames)
-        probs = []
+        probs, hoods = [], []
         with _torch_threads(self.threads):
             for f in frames:
                 with naming_frame(f):
                     xy, yaw = frame_positions(f)
-                    probs.append(self._pair_probabilities(xy, yaw))
-        return _frame_sets([f.n_people for f in frames], probs, self.ds_tol, self.ds_max_iter, self.ds_support,
-                           [_hoods(f.xy) for f in frames])
+                    hoods.append(_hoods(xy))
+                    probs.append(self._pair_probabilities(xy, yaw, hoods[-1]))
+        return _frame_sets([f.n_people for f in frames], probs, self.ds_tol, self.ds_max_iter, self.ds_support, hoods)
 
     def _check_T(self, T: str) -> str:
         if T not in self.thresholds_:
@@ -822,9 +825,10 @@ class DanteDetector(Detector):
     def _detect(self, xy, yaw, T, room=None) -> Detection:
         # room: pair-centred coordinates use no room map
         P = len(xy)
-        prob = self._pair_probabilities(xy, yaw)
+        hood = _hoods(xy)
+        prob = self._pair_probabilities(xy, yaw, hood)
         A = _affinity_matrix(P, prob)
-        sets = _frame_sets([P], [prob], self.ds_tol, self.ds_max_iter, self.ds_support, [_hoods(xy)])[0]
+        sets = _frame_sets([P], [prob], self.ds_tol, self.ds_max_iter, self.ds_support, [hood])[0]
         groups = groups_from_sets(sets, self.thresholds_[T])
         aff = A.copy()
         np.fill_diagonal(aff, 1.0)

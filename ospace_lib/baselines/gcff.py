@@ -398,8 +398,6 @@ class GCFF(Detector):
     # internals (centimetres)
 
     def _segment(self, xy, yaw) -> np.ndarray:
-        if len(xy) < 2:
-            return np.zeros(len(xy), dtype=np.int64)
         return _apart(xy, lambda idx: [self._segment_one(xy[idx], yaw[idx])])[0]
 
     def _segment_one(self, xy, yaw) -> np.ndarray:
@@ -892,10 +890,10 @@ def _apart(xy, solve) -> list:
     """``solve(idx)`` (a list of label arrays, one a setting, for the people ``idx``) run on
     each group of people within reach of each other (:data:`FRAME_REACH`), the labels of
     each group after those of the groups before it; one call when the frame is one group."""
-    from ..neighbourhoods import close_pairs, components
+    from ..neighbourhoods import neighbourhoods
 
     P = len(xy)
-    hood = components(P, *close_pairs(xy, FRAME_REACH)[:2]) if P >= 2 else np.zeros(P, dtype=np.int64)
+    hood = neighbourhoods(xy, reach=FRAME_REACH)
     if P < 2 or hood.max() == 0:
         return solve(np.arange(P))
     parts = [(idx, solve(idx)) for idx in _members(hood)]

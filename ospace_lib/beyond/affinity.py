@@ -36,7 +36,7 @@ from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..validation import check_annotated, check_positions, frame_positions
 from ..groups import labels_to_groups
 from ..metrics import score_both
-from ..neighbourhoods import close_pairs, components, triu_pairs
+from ..neighbourhoods import close_pairs, components, neighbourhoods, triu_pairs
 from .linkage import average_link
 
 __all__ = ["pair_features", "pair_targets", "average_link", "AffinityDetector", "FeatureCache", "FEATURES",
@@ -134,7 +134,7 @@ def _frame_rows(xy, yaw, labels) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     np.fill_diagonal(D, np.inf)
     rank = np.argsort(np.argsort(D, axis=1, kind="stable"), axis=1, kind="stable")
     nearest = D.min(axis=1)
-    hood = components(P, *close_pairs(xy, PAIR_REACH)[:2])
+    hood = neighbourhoods(xy, reach=PAIR_REACH)
     return _pair_rows(xy, yaw, i, j, rank[i, j], rank[j, i], nearest, _people_around(hood, i, j), labels), i, j
 
 
