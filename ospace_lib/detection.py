@@ -151,6 +151,14 @@ def proposal_centres(xy, yaw, stride: float):
     return lambda groups: np.array([prop[g].mean(axis=0) for g in groups]).reshape(-1, 2)
 
 
+def same_exactly(given, canonical) -> bool:
+    """Whether ``given`` already is ``canonical``: equal, and tuples and numbers of the same types."""
+    if isinstance(canonical, tuple):
+        return (type(given) is tuple and len(given) == len(canonical)
+                and all(same_exactly(a, b) for a, b in zip(given, canonical)))
+    return type(given) is type(canonical) and given == canonical
+
+
 class Detector:
     """What every group detector of the library is (see the module docstring).
 

@@ -13,6 +13,7 @@ import pytest
 
 import ospace_lib
 from ospace_lib import Detection, Detector
+from ospace_lib.beyond.affinity import AffinityDetector
 from ospace_lib.baselines.dante import DanteDetector
 from ospace_lib.baselines.gcff import GCFF
 from ospace_lib.datasets import seq_split
@@ -336,7 +337,7 @@ def test_training_and_loading_leave_the_callers_random_streams_alone(cocktail, t
                                   paper.predict(frames[0].xy, frames[0].yaw).extras["heatmap"])
 
 
-def test_get_params_rebuild_an_unfitted_detector_with_the_same_parameters():
+def test_get_params_and_sklearn_clone_rebuild_an_unfitted_detector_with_the_same_parameters():
     from sklearn.base import clone
 
     g = clone(GCFF(stride=0.5, mdl=1.0, max_iter=5, split=False))     # GCFF stores what it is given
@@ -348,3 +349,10 @@ def test_get_params_rebuild_an_unfitted_detector_with_the_same_parameters():
         fresh.predict([[0, 0], [1.2, 0]], [0.0, np.pi])
     d = DanteDetector(dyad_filters=(8,), max_epochs=2, seed=3)
     assert DanteDetector(**d.get_params(deep=True)).get_params() == d.get_params()
+    # scikit-learn's clone checks that each parameter comes back as the very object it passed
+    for one in (det, d, DanteDetector(dyad_filters=[8.0, 16]), AffinityDetector(gcff_grid=[[0.5, 1], [0.7, 3]])):
+        copy = clone(one)
+        assert type(copy) is type(one) and copy.get_params() == one.get_params()
+    assert clone(d).dyad_filters == (8,) and clone(DanteDetector(dyad_filters=[8.0, 16])).dyad_filters == (8, 16)
+    with pytest.raises(Exception, match="not fitted|fit"):
+        clone(det).predict([[0, 0], [1.2, 0]], [0.0, np.pi])

@@ -64,7 +64,7 @@ from typing import Sequence
 import numpy as np
 
 from ..checkpoint import CheckpointError, build_detector, check_thresholds, register_kind, require, write_checkpoint
-from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
+from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres, same_exactly
 from ..groups import labels_to_groups
 from ..metrics import T_ALL, T_CARD, Score, match_frame
 from ..neighbourhoods import neighbourhoods
@@ -379,7 +379,7 @@ def _tuple_of_widths(name, v) -> tuple:
         raise ValueError(f"{name} must be a sequence of layer widths, got {v!r}") from None
     if not t or any(w < 1 or w > 8192 for w in t) or any(int(w) != w for w in v):
         raise ValueError(f"{name} must be one or more positive whole widths (at most 8192), got {v!r}")
-    return t
+    return v if same_exactly(v, t) else t     # kept as given where it is this tuple (sklearn's clone)
 
 
 class _Examples:
@@ -573,8 +573,8 @@ class DanteDetector(Detector):
     def get_params(self, deep: bool = True) -> dict:
         """Constructor parameters (scikit-learn's signature; ``type(det)(**det.get_params())``
         is an unfitted detector with them)."""
-        return {"dyad_filters": list(self.dyad_filters), "context_filters": list(self.context_filters),
-                "dense_units": list(self.dense_units), "dropout": self.dropout, "l2": self.l2,
+        return {"dyad_filters": self.dyad_filters, "context_filters": self.context_filters,
+                "dense_units": self.dense_units, "dropout": self.dropout, "l2": self.l2,
                 "symmetric": self.symmetric, "context": self.context, "lr": self.lr, "lr_decay": self.lr_decay,
                 "clip_value": self.clip_value, "batch_size": self.batch_size, "max_epochs": self.max_epochs,
                 "patience": self.patience, "flip": self.flip, "stride": self.stride, "seed": self.seed,

@@ -32,7 +32,7 @@ import numpy as np
 from .._compiled import speedups
 from ..baselines.gcff import GCFF, _split_segments
 from ..checkpoint import CheckpointError, build_detector, check_thresholds, register_kind, require, write_checkpoint
-from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
+from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres, same_exactly
 from ..validation import check_annotated, check_positions, frame_positions
 from ..groups import labels_to_groups
 from ..metrics import score_both
@@ -557,7 +557,10 @@ class AffinityDetector(Detector):
         self.max_iter = int(max_iter)
         self.learning_rate = float(learning_rate)
         self.stride = float(stride)
-        self.gcff_grid = tuple((float(s), float(m)) for s, m in gcff_grid)
+        grid = tuple((float(s), float(m)) for s, m in gcff_grid)
+        # the value given is kept where it already is this tuple, so that scikit-learn's
+        # ``clone`` finds its own parameter back (it checks identity)
+        self.gcff_grid = gcff_grid if same_exactly(gcff_grid, grid) else grid
         self.gcff_iter = int(gcff_iter)
         self.seed = int(seed)
         if not (self.max_iter >= 1 and 0 < self.learning_rate < np.inf and 0 < self.stride < np.inf
@@ -877,7 +880,7 @@ class AffinityDetector(Detector):
         """Constructor parameters (scikit-learn's signature; ``type(det)(**det.get_params())``
         is an unfitted detector with them)."""
         return {"max_iter": self.max_iter, "learning_rate": self.learning_rate, "stride": self.stride,
-                "gcff_grid": [list(g) for g in self.gcff_grid], "gcff_iter": self.gcff_iter, "seed": self.seed}
+                "gcff_grid": self.gcff_grid, "gcff_iter": self.gcff_iter, "seed": self.seed}
 
     @property
     def feature_names(self) -> tuple:
