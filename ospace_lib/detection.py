@@ -83,7 +83,8 @@ class Detection:
         ``k`` for a member of ``groups[k]``, ``-1`` for a person in no group.
     groups : list of list of int
         Person indices (rows of the frame's ``xy``) of each group of two or more,
-        ascending; groups ordered by their first member.
+        ascending (sorted on construction). Every detector builds its detections with
+        :meth:`from_partition`, which orders the groups by their first member.
     centres : ndarray of float, shape (G, 2)
         Each group's o-space centre in the frame's coordinates (metres).
     extras : dict

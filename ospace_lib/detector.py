@@ -120,7 +120,7 @@ class GroupDetector(Detector):
 
     @property
     def scene_centred(self) -> bool:
-        """True for a detector whose grid moves with the scene (:mod:`ospace_lib.anyroom`)."""
+        """True for a detector whose grid moves with the scene (:mod:`ospace_lib.beyond.anyroom`)."""
         return bool(self.config.get("scene_centred"))
 
     def _offsets(self, frames) -> list:

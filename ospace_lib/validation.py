@@ -110,6 +110,8 @@ def check_positions(xy, yaw, *, where: str | None = None, check_units: bool = Tr
         are not (P, 2) and (P,), or the lengths differ.
     """
     for name, a in (("positions", xy), ("orientations", yaw)):
+        if a is None:               # a cast would make it one NaN, and the message a shape ()
+            raise ValueError(f"{name} missing (None): predict(xy, yaw) needs positions (P, 2) and orientations (P,)")
         if np.ma.isMaskedArray(a) and np.ma.is_masked(a):
             raise ValueError(f"{name} are a masked array with masked values: drop those people, or fill them")
         try:

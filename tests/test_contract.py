@@ -191,6 +191,8 @@ BAD = [
     (np.zeros(4), np.zeros(2), r"shape \(P, 2\)"),
     ([["a", "b"]], [0.0], "must be numbers"),
     (np.zeros((2, 2)), np.zeros((2, 1)), r"shape \(P,\)"),
+    (np.zeros((2, 2)), None, r"orientations missing \(None\)"),   # GCFF's old batch call too
+    (None, np.zeros(2), r"positions missing \(None\)"),
 ]
 
 

@@ -311,8 +311,7 @@ class GCFF(Detector):
             # else is the one-frame call with its orientations missing, and fails as the others' does
             if not (hasattr(xy, "frames") or (isinstance(xy, (list, tuple)) and xy
                                               and all(hasattr(f, "xy") for f in xy))):
-                raise ValueError("predict(xy, yaw) needs positions (P, 2) and orientations (P,); "
-                                 f"got orientations None (and {type(xy).__name__} positions)")
+                return super().predict(xy, yaw, T=T, room=room)   # fails with the contract's own error
             warnings.warn("GCFF.predict(frames) is deprecated: use GCFF.predict_frames(frames)",
                           DeprecationWarning, stacklevel=2)
             return self.predict_frames(xy)

@@ -386,7 +386,8 @@ def fit_rung(frames, feats, raw, G, ridge: float, n_gcff: int, cuts):
 
 def adapt(det, frames, T=None, cache=None, ridges=ADAPT_RIDGES):
     """A copy of ``det`` adapted to a room from its annotated ``frames`` (see the module
-    docstring): the pair probabilities calibrated for the room, then each T's cut
+    docstring): the pair probabilities calibrated for the room (or left as they are, where
+    the frames' F1 chooses the last of ``ridges``, no calibration), then each T's cut
     re-tuned on the frames (both: the calibration moves the probabilities under both).
     ``T``: the threshold the copy uses (default: the same as ``det``'s).
 

@@ -655,7 +655,10 @@ class AffinityDetector(Detector):
         """A new detector for the room of annotated ``frames`` (a few are enough; this one
         is left unchanged): the pair probabilities calibrated for the room (logistic on
         their logit and the GCFF co-memberships, ridge towards no change), then each T's
-        cut re-tuned on the frames. See :func:`ospace_lib.beyond.adapt.adapt`.
+        cut re-tuned on the frames. The ridge is chosen by the frames' own F1 from
+        :data:`~ospace_lib.beyond.adapt.ADAPT_RIDGES`, whose last is no calibration: a few
+        frames often choose that, and then only the cuts move (``history["adapted"]["ridge"]``
+        is None). See :func:`ospace_lib.beyond.adapt.adapt`.
         ``T`` sets the new detector's :attr:`T`."""
         from .adapt import adapt
 
@@ -819,7 +822,7 @@ class AffinityDetector(Detector):
         """The groups (row indices, two or more) of a (P, P) matrix of pair probabilities,
         cut as :meth:`predict` cuts its own: average linkage at :meth:`cut`, run on each
         connected component of the pairs above it. On ``predict(xy, yaw).extras["affinity"]``
-        this gives ``predict(xy, yaw).groups``; a caller may change the matrix first
+        this gives the groups of ``predict(xy, yaw).groups``, as tuples; a caller may change the matrix first
         (:class:`~ospace_lib.tracking.GroupTracker` does, for its hysteresis)."""
         A = np.asarray(affinity, dtype=float)
         if A.ndim != 2 or A.shape[0] != A.shape[1]:
