@@ -23,7 +23,9 @@ apart) only when the detector has said the new state on at least ``k`` of the la
 ``n`` frames in which both were there (``k``: a majority of ``n`` unless given), a
 hysteresis on the detector's co-membership; the groups are the connected components of
 the pairs together. A one-frame flicker of the detector then splits no group and
-merges none. Only frames up to ``t`` are used for frame ``t``; ``smooth=0`` (default)
+merges none, and nor does a person missing from a few frames (a tracker's dropout): the
+pair's votes and state wait for both, and are forgotten once the two have not been seen
+together for ``n`` frames. Only frames up to ``t`` are used for frame ``t``; ``smooth=0`` (default)
 takes each frame's groups as detected.
 
 **Hysteresis** (``margin=x``, causal; detectors with pair probabilities, such as the pair
@@ -194,6 +196,8 @@ def _time_key(timestamp):
     """``(kind, value)`` by which a tracker orders frames, or None for a timestamp that
     cannot be ordered (None, a label); a ValueError naming the frame for a bool, a NaN or
     an infinite number, or a not-a-time."""
+    if isinstance(timestamp, np.ndarray) and timestamp.ndim == 0:   # np.asarray(t) of a scalar t
+        timestamp = timestamp[()]
     if isinstance(timestamp, (bool, np.bool_)):
         raise ValueError(f"frame {timestamp!r}: a bool is not a timestamp")
     t = timestamp_value(timestamp)
@@ -262,6 +266,9 @@ class GroupTracker:
         self.k = (self.smooth // 2 + 1) if k is None else int(k)
         if self.smooth > 1 and not 1 <= self.k <= self.smooth:
             raise ParameterError(f"k must be between 1 and smooth={self.smooth}, got {k!r}", "k")
+        if k is not None and self.smooth <= 1:
+            raise ParameterError(f"k is the votes of the smoothing window, and smooth={self.smooth} has none "
+                                 f"(give smooth > 1, or leave k out)", "k")
         if isinstance(min_overlap, bool) or not isinstance(min_overlap, numbers.Real) or not 0 < min_overlap <= 1:
             raise ParameterError(f"min_overlap must be a number in (0, 1], got {min_overlap!r}", "min_overlap")
         self.min_overlap = float(min_overlap)
@@ -274,7 +281,7 @@ class GroupTracker:
         if self.margin and not (hasattr(detector, "groups_from_affinity") and hasattr(detector, "cut")):
             raise ParameterError(f"margin needs a detector with pair probabilities (cut and groups_from_affinity, "
                                  f"as the pair detector has); {type(detector).__name__} has none", "margin")
-        if isinstance(average, bool) or not isinstance(average, numbers.Integral) or average < 0:
+        if not _whole(average) or average < 0:
             raise ParameterError(f"average must be an integer >= 0, got {average!r}", "average")
         self.average = int(average)
         if not isinstance(calibrate, bool):
@@ -301,6 +308,7 @@ class GroupTracker:
         self._next_id = 0
         self._votes = {}         # (a, b) -> deque of 0/1, the detector's word on the pair
         self._state = set()      # pairs (a, b), a < b, together after smoothing
+        self._away = {}          # pairs with votes, not both present: frames since they were
         self._linked = np.zeros(0, dtype=np.int64)  # margin: pair keys linked on the frame before
         self._seen = np.zeros(0, dtype=np.int64)    # margin: pair keys present on the frame before
         self._code = {}          # margin: tracker id -> a small number of its own, for the pair keys
@@ -360,6 +368,17 @@ class GroupTracker:
         except ValueError as e:
             raise ValueError(f"frame {where!r}: {e}") from None
         self._check_units(where, frame, xy, yaw)
+        # a frame the detector refuses leaves nothing behind: the average is put back
+        saved = copy.deepcopy(self._average)
+        try:
+            return self._detect(where, ids, xy, yaw)
+        except BaseException:
+            self._average = saved
+            raise
+
+    def _detect(self, where, ids, xy, yaw) -> TrackedFrame:
+        """:meth:`update` of a frame whose ids and values are checked: the average, the
+        detector, then :meth:`_observe`."""
         if self._average is not None:
             xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {where!r}", check_units=False)
         order = np.argsort(ids, kind="stable")
@@ -370,20 +389,27 @@ class GroupTracker:
         from .datasets import Frame
 
         now = Frame(timestamp=where, ids=ids, xy=xy, yaw=yaw, check_units=False)
-        if self._online is not None:
-            groups = self._online.update(now)
-            return self._observe(where, ids, [g for g in groups if len(g) >= 2])
         try:
-            if isinstance(self.detector, Detector):      # the frame's units were checked above
+            if self._online is not None:
+                if self._online.detector is not self.detector:
+                    raise ValueError("the tracker's detector was replaced after it was made with calibrate=True, "
+                                     "whose cuts are the old detector's: make a new GroupTracker for the new one")
+                groups, det = self._online.update(now), None
+            elif isinstance(self.detector, Detector):    # the frame's units were checked above
                 det = self.detector._predict_frame(now, T=self.T)
             else:                                        # any object with predict(xy, yaw, T=...)
                 det = self.detector.predict(now.xy, now.yaw, T=self.T)
+            if det is not None and self.margin and "affinity" not in det.extras:
+                raise ValueError(f"margin needs the detector's pair probabilities (extras['affinity'], as the pair "
+                                 f"detector gives them); {type(self.detector).__name__}'s detection has none")
         except ValueError as e:   # the same kind (a SlotError stays one), now naming the frame
             try:
                 named = type(e)(f"frame {where!r}: {e}")
             except TypeError:
                 named = ValueError(f"frame {where!r}: {e}")
             raise named from None
+        if det is None:
+            return self._observe(where, ids, [g for g in groups if len(g) >= 2])
         if self.margin:
             return self._observe_affinity(where, ids, det.extras["affinity"])
         return self._observe(where, ids, [tuple(ids[p] for p in g) for g in det.groups])
@@ -405,6 +431,10 @@ class GroupTracker:
         """Track one frame from the wrapped detector's pair probabilities ``affinity``
         (P, P), rows in the order of ``ids``: the hysteresis (``margin``), the detector's
         clustering, then :meth:`observe`. With ``margin=0`` the groups are the detector's own."""
+        if not hasattr(self.detector, "groups_from_affinity"):
+            raise ValueError(f"frame {timestamp!r}: observe_affinity needs a detector that clusters pair "
+                             f"probabilities (groups_from_affinity, as the pair detector has); "
+                             f"{type(self.detector).__name__} has none")
         return self._observe_affinity(timestamp, self._admit(timestamp, ids), affinity)
 
     def _observe_affinity(self, timestamp, ids, affinity) -> TrackedFrame:
@@ -423,8 +453,11 @@ class GroupTracker:
         """Track one frame whose groups are already known: ``ids``, everyone present
         (tracker ids), and ``groups``, sequences of those ids (say, another detector's
         output; a group of one is someone alone). :meth:`update` is ``observe`` on the
-        wrapped detector's groups."""
-        return self._observe(timestamp, self._admit(timestamp, ids), groups)
+        wrapped detector's groups. Such a frame has no pair probabilities, so the
+        hysteresis (``margin``) takes the next frame's as they are."""
+        out = self._observe(timestamp, self._admit(timestamp, ids), groups)
+        self._linked = self._seen = np.zeros(0, dtype=np.int64)
+        return out
 
     def _observe(self, timestamp, ids, groups) -> TrackedFrame:
         """:meth:`observe` of a frame whose ``ids`` :meth:`_admit` has passed (each frame's
@@ -437,7 +470,9 @@ class GroupTracker:
             groups = [tuple(sorted(person_ids(g))) for g in groups]
         except ValueError as e:
             raise ValueError(f"frame {timestamp!r}: {e}") from None
-        groups = [g for g in groups if len(g) >= 2]      # a group of one is someone alone
+        # a group of one is someone alone; the rest by members, so that ids go the same way
+        # whichever order the groups were listed in (an even split: the old id to the lower ids)
+        groups = sorted(g for g in groups if len(g) >= 2)
         for g in groups:
             if not set(g) <= here:
                 raise ValueError(f"frame {timestamp!r}: group {list(g)} has people not in the frame's ids")
@@ -479,15 +514,26 @@ class GroupTracker:
         together = {(a, b) for g in groups for x, a in enumerate(g) for b in g[x + 1:]}
         present = sorted(ids)
         here = set(present)
-        # pairs with a history or together now; pairs of people gone are forgotten
+        # pairs with a history or together now; a pair not both here keeps its votes and
+        # state (a dropout is no vote) until the two have been apart for the whole window
+        state = set()
         for key in list(self._votes):
-            if key[0] not in here or key[1] not in here:
+            if key[0] in here and key[1] in here:
+                self._away.pop(key, None)
+                continue
+            away = self._away.get(key, 0) + 1
+            if away >= self.smooth:
                 del self._votes[key]
-                self._state.discard(key)
+                self._away.pop(key, None)
+            else:
+                self._away[key] = away
+                if key in self._state:
+                    state.add(key)
         for key in together:
             self._votes.setdefault(key, deque(maxlen=self.smooth))
-        state = set()
         for key, votes in list(self._votes.items()):
+            if key in self._away:
+                continue
             votes.append(1 if key in together else 0)
             yes = sum(votes)
             no = len(votes) - yes
@@ -501,8 +547,9 @@ class GroupTracker:
                 del self._votes[key]  # apart in the whole window: nothing to remember
         self._state = state
         index = {p: n for n, p in enumerate(present)}
-        a = [index[x] for x, _ in state]
-        b = [index[y] for _, y in state]
+        linked = [key for key in state if key not in self._away]
+        a = [index[x] for x, _ in linked]
+        b = [index[y] for _, y in linked]
         comp = components(len(present), a, b)
         out = {}
         for p, c in zip(present, comp.tolist()):

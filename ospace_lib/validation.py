@@ -215,14 +215,24 @@ def check_annotated(frames, what: str) -> list:
 
 
 def timestamp_value(ts) -> Decimal | None:
-    """A timestamp's value as an exact decimal: of a real number (``1 == 1.0``), or of a
+    """A timestamp's value as an exact decimal: of a real number (``1 == 1.0``; a
+    ``Decimal``, a ``Fraction``, a 0-d array), or of a
     string that spells one (``"12.5"``, as data files write them); NaN and infinities
     included (the caller decides what they mean). None for anything else (None, a label
     like ``"empty"``, a bool, a date or a time span)."""
-    if isinstance(ts, (bool, np.timedelta64)):      # numpy counts a timedelta64 as a real number
+    if isinstance(ts, np.ndarray) and ts.ndim == 0:  # what np.asarray(t) makes of a number
+        ts = ts[()]
+    if isinstance(ts, (bool, np.bool_, np.timedelta64)):   # numpy counts a timedelta64 as a real number
         return None
+    if isinstance(ts, Decimal):
+        return ts
+    if isinstance(ts, numbers.Rational) and not isinstance(ts, numbers.Integral):   # a Fraction
+        return Decimal(ts.numerator) / Decimal(ts.denominator)
     if isinstance(ts, numbers.Real):
-        return Decimal(str(ts))
+        try:
+            return Decimal(str(ts))
+        except InvalidOperation:                    # a real number whose str() is no decimal
+            return Decimal(float(ts))
     if isinstance(ts, str):
         try:
             return Decimal(ts.strip())

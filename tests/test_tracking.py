@@ -593,3 +593,89 @@ def test_track_takes_gcffs_setting_where_the_recording_has_none(synthetic, tmp_p
     assert [json.loads(x) for x in out.read_text().splitlines()] == json.loads(json.dumps(want))
     assert main(["track", "--data", str(synthetic.dsutils), "--out", str(out), "--stride", "0.7"]) == 2
     assert "--method affinity has none" in capsys.readouterr().err
+
+
+def test_smoothing_waits_for_a_person_the_tracker_lost_for_a_frame():
+    # person 3 drops out of the tracks for one frame: the pair votes wait for both
+    frames = [_frame(t, [((1, 2, 3), (0.0, 0.0))]) for t in range(8)]
+    frames.append(_frame(8, [((1, 2), (0.0, 0.0))]))
+    frames += [_frame(t, [((1, 2, 3), (0.0, 0.0))]) for t in (9, 10, 11)]
+    out = GroupTracker(MODEL, smooth=5).run(frames)
+    assert [fr.member_groups for fr in out[8:]] == [[(1, 2)], [(1, 2, 3)], [(1, 2, 3)], [(1, 2, 3)]]
+    assert len({g.id for fr in out[2:] for g in fr.groups}) == 1          # one group, one id throughout
+    # gone for the whole window: forgotten, so the trio forms again by votes
+    gone = frames[:8] + [_frame(t, [((1, 2), (0.0, 0.0))], alone=()) for t in range(8, 13)] + \
+        [_frame(t, [((1, 2, 3), (0.0, 0.0))]) for t in (13, 14, 15, 16)]
+    out = GroupTracker(MODEL, smooth=5).run(gone)
+    assert [fr.member_groups for fr in out[13:]] == [[(1, 2)], [(1, 2)], [(1, 2, 3)], [(1, 2, 3)]]
+
+
+def test_an_even_split_gives_the_old_id_to_the_same_half_whatever_the_order():
+    ids = []
+    for halves in ([(1, 2), (3, 4)], [(3, 4), (1, 2)]):
+        tr = GroupTracker(MODEL)
+        first = tr.observe(0, [1, 2, 3, 4], [(1, 2, 3, 4)]).groups[0].id
+        kept = [g.members for g in tr.observe(1, [1, 2, 3, 4], halves).groups if g.id == first]
+        ids.append(kept)
+    assert ids == [[(1, 2)], [(1, 2)]]
+
+
+def test_a_refused_frame_leaves_the_average_as_it_was():
+    from ospace_lib.detection import Detector
+
+    class Refuses(Detector):     # refuses anyone past 100 m, as a heatmap refuses a canvas
+        def _predict_frame(self, frame, T=None):
+            if np.abs(frame.xy).max() > 100:
+                raise ValueError("people outside the canvas")
+            return MODEL._predict_frame(frame, T=T)
+
+    xy, yaw = _circle((0.0, 0.0), 3)
+    tr = GroupTracker(Refuses(), average=3)
+    tr.update(Frame(timestamp=0, ids=[1, 2, 3], xy=xy, yaw=yaw))
+    with pytest.raises(ValueError, match="frame 1: people outside the canvas"):
+        tr.update(Frame(timestamp=1, ids=[1, 2, 3], xy=xy + [[0, 0], [0, 0], [500, 0]], yaw=yaw))
+    after = tr.update(Frame(timestamp=2, ids=[1, 2, 3], xy=xy, yaw=yaw))
+    assert after.member_groups == [(1, 2, 3)]
+    clean = GroupTracker(Refuses(), average=3)       # the same frames, without the refused one
+    for t in (0, 2):
+        clean.update(Frame(timestamp=t, ids=[1, 2, 3], xy=xy, yaw=yaw))
+    assert tr._average._t == clean._average._t == 2
+    assert {k: list(v) for k, v in tr._average._seen.items()} == {k: list(v) for k, v in clean._average._seen.items()}
+
+
+def test_timestamps_of_every_numeric_kind_are_ordered():
+    from decimal import Decimal
+    from fractions import Fraction
+
+    xy, yaw = _circle((0.0, 0.0), 3)
+    for stamps in ([np.array(5.0), np.array(5.0)], [Decimal("5.5"), Decimal("5.5")], [Fraction(11, 2), 5.5],
+                   [np.array(6.0), Fraction(11, 2)]):
+        tr = GroupTracker(MODEL)
+        tr.update(Frame(timestamp=stamps[0], ids=[1, 2, 3], xy=xy, yaw=yaw))
+        with pytest.raises(ValueError, match="not after the last frame tracked"):
+            tr.update(Frame(timestamp=stamps[1], ids=[1, 2, 3], xy=xy, yaw=yaw))
+    tr = GroupTracker(MODEL)
+    for t in (Fraction(20001, 2), Decimal("10001"), np.array(10002.5)):
+        tr.update(Frame(timestamp=t, ids=[1, 2, 3], xy=xy, yaw=yaw))
+    with pytest.raises(ValueError, match="not a finite number"):
+        tr.update(Frame(timestamp=Decimal("NaN"), ids=[1, 2, 3], xy=xy, yaw=yaw))
+
+
+def test_a_detector_without_what_the_option_needs_is_refused_with_the_frame_named():
+    import ospace_lib
+
+    xy, yaw = _circle((0.0, 0.0), 3)
+    f = Frame(timestamp=0, ids=[1, 2, 3], xy=xy, yaw=yaw)
+    tr = GroupTracker(ospace_lib.pretrained(), margin=0.1)
+    tr.detector = MODEL                      # swapped for one without pair probabilities
+    with pytest.raises(ValueError, match=r"frame 0: margin needs the detector's pair probabilities"):
+        tr.update(f)
+    with pytest.raises(ValueError, match=r"frame 0: observe_affinity needs a detector that clusters"):
+        GroupTracker(MODEL).observe_affinity(0, [1, 2], np.eye(2))
+    tr = GroupTracker(ospace_lib.pretrained(), calibrate=True)
+    tr.detector = ospace_lib.pretrained()
+    with pytest.raises(ValueError, match="replaced after it was made with calibrate=True"):
+        tr.update(f)
+    with pytest.raises(ValueError, match="k is the votes of the smoothing window"):
+        GroupTracker(MODEL, k=2)
+    assert GroupTracker(MODEL, average=3.0).average == 3
