@@ -150,6 +150,7 @@ class InputAverage:
         """Forget every frame seen."""
         self._t = 0
         self._seen = {}   # id -> deque of (frame number, x, y, cos yaw, sin yaw)
+        self._undo = None
 
     def update(self, ids, xy, yaw, where: str | None = None, check_units: bool = True
                ) -> tuple[np.ndarray, np.ndarray]:
@@ -171,19 +172,39 @@ class InputAverage:
         t, self._t = self._t, self._t + 1
         oldest = t - self.window + 1
         out_xy, out_yaw = np.empty_like(xy), np.empty_like(yaw)
+        new, dropped = [], {}         # what undo() needs to put this frame back
         for row, pid in enumerate(ids.tolist()):
+            if pid not in self._seen:
+                new.append(pid)
             hist = self._seen.setdefault(pid, deque())
             hist.append((t, xy[row, 0], xy[row, 1], np.cos(yaw[row]), np.sin(yaw[row])))
             while hist[0][0] < oldest:
-                hist.popleft()
+                dropped.setdefault(pid, []).append(hist.popleft())
             h = np.array(hist)[:, 1:]
             m = h.mean(axis=0)
             out_xy[row] = m[:2]
             out_yaw[row] = np.arctan2(m[3], m[2]) if np.hypot(m[2], m[3]) > 1e-12 else yaw[row]
         # people gone for the whole window hold nothing any more
-        for pid in [p for p, hist in self._seen.items() if hist[-1][0] < oldest]:
+        gone = {p: hist for p, hist in self._seen.items() if hist[-1][0] < oldest}
+        for pid in gone:
             del self._seen[pid]
+        self._undo = (t, ids.tolist(), new, dropped, gone)
         return out_xy, out_yaw
+
+    def undo(self) -> None:
+        """Take the last :meth:`update` back, as if its frame had never come (a tracker
+        does so for a frame its detector refuses). Only the last one, once."""
+        if self._undo is None:
+            raise ValueError("no update to take back")
+        t, ids, new, dropped, gone = self._undo
+        self._seen.update(gone)
+        for pid in ids:
+            hist = self._seen[pid]
+            hist.pop()
+            hist.extendleft(reversed(dropped.get(pid, ())))
+        for pid in new:
+            del self._seen[pid]
+        self._t, self._undo = t, None
 
 
 def _whole(x) -> bool:
@@ -368,19 +389,20 @@ class GroupTracker:
         except ValueError as e:
             raise ValueError(f"frame {where!r}: {e}") from None
         self._check_units(where, frame, xy, yaw)
-        # a frame the detector refuses leaves nothing behind: the average is put back
-        saved = copy.deepcopy(self._average)
+        averaged = False
         try:
+            if self._average is not None:
+                xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {where!r}", check_units=False)
+                averaged = True
             return self._detect(where, ids, xy, yaw)
         except BaseException:
-            self._average = saved
+            if averaged:          # a frame the detector refuses leaves nothing in the average
+                self._average.undo()
             raise
 
     def _detect(self, where, ids, xy, yaw) -> TrackedFrame:
-        """:meth:`update` of a frame whose ids and values are checked: the average, the
+        """:meth:`update` of a frame whose ids and values are checked and averaged: the
         detector, then :meth:`_observe`."""
-        if self._average is not None:
-            xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {where!r}", check_units=False)
         order = np.argsort(ids, kind="stable")
         if np.any(order != np.arange(len(ids))):
             # people by id: GCFF's graph cut, and so the pair detector, can answer otherwise

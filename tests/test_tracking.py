@@ -679,3 +679,22 @@ def test_a_detector_without_what_the_option_needs_is_refused_with_the_frame_name
     with pytest.raises(ValueError, match="k is the votes of the smoothing window"):
         GroupTracker(MODEL, k=2)
     assert GroupTracker(MODEL, average=3.0).average == 3
+
+
+def test_input_average_undo_puts_the_last_frame_back():
+    rng = np.random.default_rng(0)
+    frames = [(ids, rng.uniform(0, 9, (len(ids), 2)), rng.uniform(-3, 3, len(ids)))
+              for ids in ([1, 2, 3], [2, 3, 4], [4, 5], [5, 6, 7], [1, 7])]
+    for k in range(1, len(frames)):
+        one, two = InputAverage(2), InputAverage(2)
+        for f in frames[:k]:
+            one.update(*f)
+            two.update(*f)
+        two.update(*frames[k])
+        two.undo()                       # people added, dropped from the window and forgotten, all back
+        assert two._t == one._t and {p: list(h) for p, h in two._seen.items()} == {p: list(h) for p, h in one._seen.items()}
+        nxt = frames[(k + 1) % len(frames)]
+        np.testing.assert_array_equal(two.update(*nxt)[0], one.update(*nxt)[0])
+    with pytest.raises(ValueError, match="no update to take back"):
+        one.undo()
+        one.undo()
