@@ -43,25 +43,19 @@ def orders(n: int) -> dict:
     return out
 
 
+def reordered(name: str):
+    """The frame with its people listed in the order ``name`` of :func:`orders`."""
+    def change(f):
+        perm = orders(f.n_people)[name]
+        return f.replace(ids=f.ids[perm], xy=f.xy[perm], yaw=f.yaw[perm])
+    return change
+
+
 def measure(det, frames) -> dict:
     """Frames changed and F1 for each order (groups compared as sets of ids)."""
-    from ospace_lib.metrics import score_both
+    from _invariance import changed_and_f1
 
-    truth = [f.groups for f in frames]
-    base = [sorted(map(sorted, g)) for g in det.predict_frames(frames)]
-    s = score_both(truth, base)
-    out = {"file order": {"changed": 0, "f1": [round(s["T=2/3"].f1, 3), round(s["T=1"].f1, 3)]}}
-    names = list(orders(2))
-    for name in names:
-        moved = []
-        for f in frames:
-            perm = orders(f.n_people)[name]
-            moved.append(f.replace(ids=f.ids[perm], xy=f.xy[perm], yaw=f.yaw[perm]))
-        got = [sorted(map(sorted, g)) for g in det.predict_frames(moved)]
-        s = score_both(truth, got)
-        out[name] = {"changed": sum(a != b for a, b in zip(got, base)),
-                     "f1": [round(s["T=2/3"].f1, 3), round(s["T=1"].f1, 3)]}
-    return out
+    return changed_and_f1(det, frames, {name: reordered(name) for name in orders(2)})
 
 
 def main(argv=None):
@@ -71,6 +65,7 @@ def main(argv=None):
     args = p.parse_args(argv)
     warnings.simplefilter("ignore")
     import ospace_lib
+    from _invariance import print_row
     from ospace_lib.baselines.gcff import GCFF
 
     pair = ospace_lib.pretrained()
@@ -84,11 +79,8 @@ def main(argv=None):
         except ValueError:      # SALSA has none: Cocktail Party's
             gcff = ("GCFF (Cocktail Party's setting)", GCFF(stride=0.7, mdl=3.0))
         for label, det in (gcff, ("pair detector", pair)):
-            r = measure(det, frames)
-            result[name][label] = r
-            cells = ", ".join(f"{k}: {v['changed']} changed, F1 {v['f1'][0]:.3f} / {v['f1'][1]:.3f}"
-                              for k, v in r.items())
-            print(f"{name} ({len(frames)} frames), {label}: {cells}", flush=True)
+            result[name][label] = measure(det, frames)
+            print_row(name, len(frames), label, result[name][label])
     if args.json:
         args.json.write_text(json.dumps(result, indent=1) + "\n")
 

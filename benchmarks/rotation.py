@@ -45,18 +45,9 @@ def turned(frame, angle: float):
 
 def measure(det, frames, angles) -> dict:
     """Frames changed and F1 for each angle (groups compared as sets of ids)."""
-    from ospace_lib.metrics import score_both
+    from _invariance import changed_and_f1
 
-    truth = [f.groups for f in frames]
-    base = [sorted(map(sorted, g)) for g in det.predict_frames(frames)]
-    s = score_both(truth, base)
-    out = {"0": {"changed": 0, "f1": [round(s["T=2/3"].f1, 3), round(s["T=1"].f1, 3)]}}
-    for a in angles:
-        got = [sorted(map(sorted, g)) for g in det.predict_frames([turned(f, a) for f in frames])]
-        s = score_both(truth, got)
-        out[f"{a:.4g}"] = {"changed": sum(x != y for x, y in zip(got, base)),
-                           "f1": [round(s["T=2/3"].f1, 3), round(s["T=1"].f1, 3)]}
-    return out
+    return changed_and_f1(det, frames, {f"{a:.4g}": (lambda f, a=a: turned(f, a)) for a in angles})
 
 
 def tiny_thresholds(det, below: float = 1e-9) -> dict:
@@ -80,6 +71,7 @@ def main(argv=None):
     args = p.parse_args(argv)
     warnings.simplefilter("ignore")
     import ospace_lib
+    from _invariance import print_row
     from ospace_lib.baselines.gcff import GCFF
 
     pair = ospace_lib.pretrained()
@@ -94,11 +86,8 @@ def main(argv=None):
         frames = [f for f in ds.frames if f.annotated]
         result[name] = {"frames": len(frames)}
         for label, det in detectors:
-            r = measure(det, frames, args.angles)
-            result[name][label] = r
-            cells = ", ".join(f"{k}: {v['changed']} changed, F1 {v['f1'][0]:.3f} / {v['f1'][1]:.3f}"
-                              for k, v in r.items())
-            print(f"{name} ({len(frames)} frames), {label}: {cells}", flush=True)
+            result[name][label] = measure(det, frames, args.angles)
+            print_row(name, len(frames), label, result[name][label])
     if args.json:
         args.json.write_text(json.dumps(result, indent=1) + "\n")
 

@@ -63,7 +63,7 @@ def missing_names(path: Path) -> list[str]:
 
 
 def test_every_script_is_checked():
-    assert len(SCRIPTS) >= 20 and HELPERS == {"_folds", "_timing"}
+    assert len(SCRIPTS) >= 20 and HELPERS == {"_folds", "_invariance", "_timing"}
 
 
 @pytest.mark.parametrize("path", SCRIPTS, ids=lambda p: p.name)
