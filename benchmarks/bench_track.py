@@ -22,7 +22,8 @@ one is (``cv5-fold1`` .. ``cv5-fold5``: every dataset, the synthetic scenes, Coc
 Party without the fold's test and validation blocks), and each runs on the stretch of
 tracks that leads up to its own test block's annotated frames (a tracked frame belongs
 to the block of the next annotated frame). Every frame is then seen by a detector that
-never trained on it, and the per-frame F1 is the five folds' (0.855 / 0.595).
+never trained on it, and the per-frame F1 is the five folds' (0.855 / 0.595 on the machine that
+wrote the report, 0.830 / 0.610 on the AMD machine).
 ``--part val`` runs each fold's detector on its validation block instead, for choosing
 the margin without the test blocks (no id switches then: the stretches overlap).
 ``--committed`` uses the committed detector everywhere (in-sample, as before).
