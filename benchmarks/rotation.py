@@ -15,7 +15,7 @@ trees learned splits between such values (relative_orientation has 16 split thre
 under 1e-9 in magnitude, facing_sum 3). On frames with continuous orientations (Cocktail
 Party) nothing moves. Measure the thresholds with ``--thresholds``.
 
-Not a test: about five minutes on the 2-core CPU.
+Not a test: two to three minutes on the 2-core CPU.
 
     python benchmarks/rotation.py [--datasets CocktailParty ...] [--angles 0.3 1.5708] [--json out.json]
 """

@@ -24,8 +24,8 @@ apart) only when the detector has said the new state on at least ``k`` of the la
 hysteresis on the detector's co-membership; the groups are the connected components of
 the pairs together. A one-frame flicker of the detector then splits no group and
 merges none, and nor does a person missing from a few frames (a tracker's dropout): the
-pair's votes and state wait for both, and are forgotten once the two have not been seen
-together for ``n`` frames. Only frames up to ``t`` are used for frame ``t``; ``smooth=0`` (default)
+pair's votes and state wait for both, and are forgotten once the two have not both been
+there for ``n`` frames in a row. Only frames up to ``t`` are used for frame ``t``; ``smooth=0`` (default)
 takes each frame's groups as detected.
 
 **Hysteresis** (``margin=x``, causal; detectors with pair probabilities, such as the pair
@@ -287,9 +287,6 @@ class GroupTracker:
         self.k = (self.smooth // 2 + 1) if k is None else int(k)
         if self.smooth > 1 and not 1 <= self.k <= self.smooth:
             raise ParameterError(f"k must be between 1 and smooth={self.smooth}, got {k!r}", "k")
-        if k is not None and self.smooth <= 1:
-            raise ParameterError(f"k is the votes of the smoothing window, and smooth={self.smooth} has none "
-                                 f"(give smooth > 1, or leave k out)", "k")
         if isinstance(min_overlap, bool) or not isinstance(min_overlap, numbers.Real) or not 0 < min_overlap <= 1:
             raise ParameterError(f"min_overlap must be a number in (0, 1], got {min_overlap!r}", "min_overlap")
         self.min_overlap = float(min_overlap)
@@ -581,7 +578,8 @@ class GroupTracker:
     # ------------------------------------------------------------------ ids and events
     def _assign(self, timestamp, groups) -> TrackedFrame:
         if _time_key(timestamp) is not None:
-            self._last = timestamp
+            # a 0-d array's value, not the array: a caller may refill one buffer every frame
+            self._last = timestamp[()] if isinstance(timestamp, np.ndarray) else timestamp
         cur = [frozenset(g) for g in groups]
         pairs = []
         for pi, (gid, pm) in enumerate(self._prev):

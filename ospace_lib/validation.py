@@ -111,7 +111,7 @@ def check_positions(xy, yaw, *, where: str | None = None, check_units: bool = Tr
     """
     for name, a in (("positions", xy), ("orientations", yaw)):
         if a is None:               # a cast would make it one NaN, and the message a shape ()
-            raise ValueError(f"{name} missing (None): predict(xy, yaw) needs positions (P, 2) and orientations (P,)")
+            raise ValueError(f"{name} missing (None): give positions (P, 2) and orientations (P,)")
         if np.ma.isMaskedArray(a) and np.ma.is_masked(a):
             raise ValueError(f"{name} are a masked array with masked values: drop those people, or fill them")
         try:
@@ -216,7 +216,8 @@ def check_annotated(frames, what: str) -> list:
 
 def timestamp_value(ts) -> Decimal | None:
     """A timestamp's value as an exact decimal: of a real number (``1 == 1.0``; a
-    ``Decimal``, a ``Fraction``, a 0-d array), or of a
+    ``Decimal``, a 0-d array; a ``Fraction`` whose decimal does not end is rounded to 28
+    significant digits), or of a
     string that spells one (``"12.5"``, as data files write them); NaN and infinities
     included (the caller decides what they mean). None for anything else (None, a label
     like ``"empty"``, a bool, a date or a time span)."""

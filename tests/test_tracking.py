@@ -659,6 +659,12 @@ def test_timestamps_of_every_numeric_kind_are_ordered():
         tr.update(Frame(timestamp=t, ids=[1, 2, 3], xy=xy, yaw=yaw))
     with pytest.raises(ValueError, match="not a finite number"):
         tr.update(Frame(timestamp=Decimal("NaN"), ids=[1, 2, 3], xy=xy, yaw=yaw))
+    buf, tr = np.array(0.0), GroupTracker(MODEL)     # one buffer, refilled every frame
+    for t in range(3):
+        buf[...] = t
+        tr.update(Frame(timestamp=buf, ids=[1, 2, 3], xy=xy, yaw=yaw))
+    with pytest.raises(ValueError, match="not after the last frame tracked"):
+        tr.update(Frame(timestamp=np.array(1.0), ids=[1, 2, 3], xy=xy, yaw=yaw))
 
 
 def test_a_detector_without_what_the_option_needs_is_refused_with_the_frame_named():
@@ -676,8 +682,6 @@ def test_a_detector_without_what_the_option_needs_is_refused_with_the_frame_name
     tr.detector = ospace_lib.pretrained()
     with pytest.raises(ValueError, match="replaced after it was made with calibrate=True"):
         tr.update(f)
-    with pytest.raises(ValueError, match="k is the votes of the smoothing window"):
-        GroupTracker(MODEL, k=2)
     assert GroupTracker(MODEL, average=3.0).average == 3
 
 
