@@ -20,7 +20,20 @@ every annotated frame by 0.3, pi/2, 2 and pi rad.
 
     python benchmarks/feature_resolution.py [--decimals 9] [--json out.json]
 
-Not a test: about 10 minutes on the 2-core CPU.
+Not a test: about six minutes on the 2-core CPU.
+
+Measured on the AMD machine (``OMP_NUM_THREADS=1``; F1 T=2/3 / T=1):
+
+    variant            LODO zero-shot mean  folds, validation  folds, test    paper test     turned: most frames changed (CP, Seq1, Seq2, SALSA)
+    put forward        0.805 / 0.549        0.879 / 0.695      0.830 / 0.610  0.976 / 0.805  0, 6, 2, 1
+    rounded, 9 places  0.797 / 0.545        0.883 / 0.687      0.850 / 0.630  0.976 / 0.805  0, 0, 0, 0
+
+Rounded, no turn changes any group on any dataset. But the leave-one-dataset-out mean, the
+criterion every training variant is chosen by, falls at both T (by 0.008 / 0.004: within
+what one seed's rounding moves, yet not a gain), and the folds' validation blocks trade
+T=1 for T=2/3, so the variant is not put forward. The next change of the recipe that moves
+the reported numbers anyway is the time to take it: it costs nothing on the paper's test
+frames and removes a dependence on rounding noise.
 """
 
 import argparse
