@@ -61,6 +61,14 @@ it has been missing for more than ``m`` frames (on the ``m + 1``-th frame withou
 (memory changes ids and events, never who is in which group), so F1 on any frame is the
 per-frame detector's.
 
+**Gaps** (``max_gap=g``): memory, smoothing, the hysteresis and the average all count
+frames, not time. A frame that comes more than ``g`` after the last one tracked (in the
+timestamps' own unit for numbers, in seconds for dates, times and time spans) starts them
+afresh: every group of before is ``dissolved`` on that frame, and nothing seen before
+the gap (votes, probabilities, positions) is read after it. Group ids go on counting, so
+an id is never given twice; the label-free cut (``calibrate``) keeps what it learned of
+the room. ``max_gap=None`` (default): gaps are not looked at.
+
 The command line: ``python -m ospace_lib track --data CocktailParty --out track.jsonl
 [--average N] [--calibrate] [--smooth N] [--margin X] [--memory M] [--annotated-only]`` writes one JSON line per frame,
 ``{"timestamp": ..., "groups": [{"id": 3, "members": [ids...]}, ...], "events": [...]}``.
@@ -242,6 +250,19 @@ def _time_key(timestamp):
     return None
 
 
+def _elapsed(kind: str, t, last) -> float:
+    """How long after ``last`` ``t`` comes (two values of :func:`_time_key` of one
+    ``kind``): in their own unit for numbers, in seconds for the rest."""
+    if kind == "a number":
+        return float(t - last)
+    if kind == "a time of day":
+        def seconds(x):
+            return x.hour * 3600 + x.minute * 60 + x.second + x.microsecond / 1e6
+        return seconds(t) - seconds(last)
+    d = t - last
+    return float(d / np.timedelta64(1, "s")) if isinstance(d, np.timedelta64) else d.total_seconds()
+
+
 class GroupTracker:
     """Conversational groups tracked over frames (see the module docstring).
 
@@ -272,10 +293,15 @@ class GroupTracker:
         Re-choose the detector's cut on every frame from the frames seen so far, without
         labels (:class:`~ospace_lib.beyond.adapt.OnlineCalibration`); needs a detector with
         ``calibrate`` (the pair detector). Not with ``margin``.
+    max_gap : float, optional
+        A frame more than this after the last one tracked starts afresh (see the module
+        docstring); in the timestamps' unit for numbers, in seconds for dates and times.
+        Frames whose timestamps cannot be ordered never do.
     """
 
     def __init__(self, detector: Detector, smooth: int = 0, k: int | None = None, min_overlap: float = 0.5,
-                 T=None, memory: int = 0, margin: float = 0.0, average: int = 0, calibrate: bool = False):
+                 T=None, memory: int = 0, margin: float = 0.0, average: int = 0, calibrate: bool = False,
+                 max_gap: float | None = None):
         if not hasattr(detector, "predict"):
             raise ParameterError(f"detector must be a Detector, got {type(detector).__name__}", "detector")
         self.detector = detector
@@ -311,6 +337,10 @@ class GroupTracker:
             raise ParameterError("calibrate and margin together are not supported: the margin holds pairs at a "
                                  "fixed cut", "calibrate")
         self.calibrate = calibrate
+        if max_gap is not None and (isinstance(max_gap, bool) or not isinstance(max_gap, numbers.Real)
+                                    or not 0 < max_gap < np.inf):
+            raise ParameterError(f"max_gap must be None or a positive finite number, got {max_gap!r}", "max_gap")
+        self.max_gap = None if max_gap is None else float(max_gap)
         if T is not None:
             try:
                 T = t_key(T)
@@ -331,6 +361,7 @@ class GroupTracker:
         self._seen = np.zeros(0, dtype=np.int64)    # margin: pair keys present on the frame before
         self._code = {}          # margin: tracker id -> a small number of its own, for the pair keys
         self._last = None        # the last timestamp tracked that can be ordered (see _admit)
+        self._pending = []       # events of a gap (max_gap), given with the next frame tracked
         self._units_warned = False
         self._average = InputAverage(self.average) if self.average > 1 else None
         if self.calibrate:
@@ -367,9 +398,26 @@ class GroupTracker:
                 raise ValueError(f"frame {timestamp!r}: not after the last frame tracked ({self._last!r}); "
                                  "frames come in time order, each once (reset() to start again)")
         try:
-            return [int(i) for i in check_ids(ids, n)]
+            ids = [int(i) for i in check_ids(ids, n)]
         except ValueError as e:
             raise ValueError(f"frame {timestamp!r}: {e}") from None
+        if self.max_gap is not None and key is not None and self._last is not None \
+                and _elapsed(kind, t, last) > self.max_gap:
+            self._after_gap()
+        return ids
+
+    def _after_gap(self) -> None:
+        """Forget every frame before a gap (``max_gap``): the groups of before dissolve
+        (their events wait for the next frame tracked), ids go on counting."""
+        self._pending += [{"type": "dissolved", "group": gid, "members": sorted(pm)}
+                          for gid, pm in self._prev] + \
+                         [{"type": "dissolved", "group": gid, "members": sorted(pm)}
+                          for gid, pm, _ in self._missing]
+        self._prev, self._missing = [], []
+        self._votes, self._state, self._away = {}, set(), {}
+        self._linked = self._seen = np.zeros(0, dtype=np.int64)
+        if self._average is not None:
+            self._average.reset()
 
     def update(self, frame) -> TrackedFrame:
         """Track one frame (anything with ``ids``, ``xy``, ``yaw``; ``timestamp`` if it has one)."""
@@ -581,6 +629,7 @@ class GroupTracker:
             # a 0-d array's value, not the array: a caller may refill one buffer every frame
             self._last = timestamp[()] if isinstance(timestamp, np.ndarray) else timestamp
         cur = [frozenset(g) for g in groups]
+        pending, self._pending = self._pending, []
         pairs = []
         for pi, (gid, pm) in enumerate(self._prev):
             for ci, cm in enumerate(cur):
@@ -612,7 +661,7 @@ class GroupTracker:
                     continue
                 taken.add(mi)
                 back[ci] = mi
-        events, out, nxt = [], [], []
+        events, out, nxt = pending, [], []
         for ci, cm in enumerate(cur):
             members = tuple(sorted(cm))
             if ci in match or ci in back:

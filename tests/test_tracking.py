@@ -702,3 +702,33 @@ def test_input_average_undo_puts_the_last_frame_back():
     with pytest.raises(ValueError, match="no update to take back"):
         one.undo()
         one.undo()
+
+
+def test_a_gap_longer_than_max_gap_starts_afresh_and_ids_go_on_counting():
+    import datetime as dt
+
+    xy, yaw = _circle((0.0, 0.0), 3)
+    for stamps, gap in (([0.0, 1.0, 2.0, 100.0, 101.0], 10.0),
+                        ([dt.datetime(2026, 1, 1, 9, 0, s) for s in (0, 1, 2)]
+                         + [dt.datetime(2026, 1, 1, 10, 0, 0), dt.datetime(2026, 1, 1, 10, 0, 1)], 60.0),
+                        ([dt.time(9, 0, s) for s in (0, 1, 2)] + [dt.time(9, 30), dt.time(9, 30, 1)], 60.0),
+                        ([np.datetime64("2026-01-01T09:00:00") + np.timedelta64(s, "s") for s in (0, 1, 2, 3600, 3601)],
+                         60.0)):
+        frames = [Frame(timestamp=t, ids=[1, 2, 3], xy=xy, yaw=yaw) for t in stamps]
+        kept = GroupTracker(MODEL, memory=5, smooth=3, average=3).run(frames)
+        gapped = GroupTracker(MODEL, memory=5, smooth=3, average=3, max_gap=gap).run(frames)
+        assert len({g.id for fr in kept for g in fr.groups}) == 1         # without max_gap: one group throughout
+        old = gapped[2].groups[0].id
+        assert [e["type"] for e in gapped[3].events] == ["dissolved"] and gapped[3].events[0]["group"] == old
+        assert gapped[3].groups == []                                     # the votes start again: 2 of 3 needed
+        assert gapped[4].member_groups == [(1, 2, 3)] and gapped[4].groups[0].id == old + 1
+        assert [e["type"] for e in gapped[4].events] == ["formed"]
+    # a gap within max_gap changes nothing; unordered timestamps never start afresh
+    frames = [Frame(timestamp=t, ids=[1, 2, 3], xy=xy, yaw=yaw) for t in (0, 5, 10)]
+    assert [r.record() for r in GroupTracker(MODEL, max_gap=5).run(frames)] == \
+        [r.record() for r in GroupTracker(MODEL).run(frames)]
+    frames = [Frame(timestamp=None, ids=[1, 2, 3], xy=xy, yaw=yaw) for _ in range(3)]
+    assert len({g.id for fr in GroupTracker(MODEL, max_gap=1e-9).run(frames) for g in fr.groups}) == 1
+    for bad in (0, -1.0, np.inf, True, "10"):
+        with pytest.raises(ValueError, match="max_gap must be None or a positive finite number"):
+            GroupTracker(MODEL, max_gap=bad)
