@@ -62,7 +62,8 @@ it has been missing for more than ``m`` frames (on the ``m + 1``-th frame withou
 per-frame detector's.
 
 **Gaps** (``max_gap=g``): memory, smoothing, the hysteresis and the average all count
-frames, not time. A frame that comes more than ``g`` after the last one tracked (in the
+frames, not time. A frame that comes more than ``g`` after the last frame tracked whose
+timestamp can be ordered (frames without one are not looked at; in the
 timestamps' own unit for numbers, in seconds for dates, times and time spans) starts them
 afresh: every group of before is ``dissolved`` on that frame, and nothing seen before
 the gap (votes, probabilities, positions) is read after it. Group ids go on counting, so
@@ -255,10 +256,14 @@ def _elapsed(kind: str, t, last) -> float:
     ``kind``): in their own unit for numbers, in seconds for the rest."""
     if kind == "a number":
         return float(t - last)
-    if kind == "a time of day":
+    if kind == "a time of day":       # a time zone's offset counts, as in their order
         def seconds(x):
-            return x.hour * 3600 + x.minute * 60 + x.second + x.microsecond / 1e6
+            off = x.utcoffset()
+            return x.hour * 3600 + x.minute * 60 + x.second + x.microsecond / 1e6 - \
+                (off.total_seconds() if off is not None else 0.0)
         return seconds(t) - seconds(last)
+    if isinstance(t, np.datetime64):   # months and years as calendar dates
+        t, last = t.astype("datetime64[us]"), last.astype("datetime64[us]")
     d = t - last
     return float(d / np.timedelta64(1, "s")) if isinstance(d, np.timedelta64) else d.total_seconds()
 
@@ -294,7 +299,7 @@ class GroupTracker:
         labels (:class:`~ospace_lib.beyond.adapt.OnlineCalibration`); needs a detector with
         ``calibrate`` (the pair detector). Not with ``margin``.
     max_gap : float, optional
-        A frame more than this after the last one tracked starts afresh (see the module
+        A frame more than this after the last timestamped one tracked starts afresh (see the module
         docstring); in the timestamps' unit for numbers, in seconds for dates and times.
         Frames whose timestamps cannot be ordered never do.
     """
@@ -361,7 +366,8 @@ class GroupTracker:
         self._seen = np.zeros(0, dtype=np.int64)    # margin: pair keys present on the frame before
         self._code = {}          # margin: tracker id -> a small number of its own, for the pair keys
         self._last = None        # the last timestamp tracked that can be ordered (see _admit)
-        self._pending = []       # events of a gap (max_gap), given with the next frame tracked
+        self._pending = []       # events of a gap (max_gap), given with the frame after it
+        self._gap = False        # max_gap: whether the frame being admitted comes after a gap
         self._units_warned = False
         self._average = InputAverage(self.average) if self.average > 1 else None
         if self.calibrate:
@@ -401,14 +407,24 @@ class GroupTracker:
             ids = [int(i) for i in check_ids(ids, n)]
         except ValueError as e:
             raise ValueError(f"frame {timestamp!r}: {e}") from None
-        if self.max_gap is not None and key is not None and self._last is not None \
-                and _elapsed(kind, t, last) > self.max_gap:
-            self._after_gap()
+        # a gap (max_gap) is acted on once the frame is accepted (_after_gap): a refused
+        # frame leaves the tracker as it was
+        self._gap = False
+        if self.max_gap is not None and key is not None and self._last is not None:
+            try:
+                self._gap = _elapsed(kind, t, last) > self.max_gap
+            except TypeError:      # numpy's months and years have no length in seconds
+                raise ValueError(f"frame {timestamp!r}: max_gap needs timestamps whose differences have a length "
+                                 "in seconds (not a numpy time span in months or years)") from None
         return ids
 
     def _after_gap(self) -> None:
-        """Forget every frame before a gap (``max_gap``): the groups of before dissolve
-        (their events wait for the next frame tracked), ids go on counting."""
+        """Forget every frame before a gap (``max_gap``), if :meth:`_admit` saw one for
+        the frame being tracked: the groups of before dissolve (their events go with this
+        frame), ids go on counting."""
+        if not self._gap:
+            return
+        self._gap = False
         self._pending += [{"type": "dissolved", "group": gid, "members": sorted(pm)}
                           for gid, pm in self._prev] + \
                          [{"type": "dissolved", "group": gid, "members": sorted(pm)}
@@ -434,16 +450,20 @@ class GroupTracker:
         except ValueError as e:
             raise ValueError(f"frame {where!r}: {e}") from None
         self._check_units(where, frame, xy, yaw)
-        averaged = False
+        average, averaged = self._average, False
+        if self._gap and average is not None:
+            average = InputAverage(self.average)    # nothing from before the gap, kept once the frame is
         try:
-            if self._average is not None:
-                xy, yaw = self._average.update(ids, xy, yaw, where=f"frame {where!r}", check_units=False)
+            if average is not None:
+                xy, yaw = average.update(ids, xy, yaw, where=f"frame {where!r}", check_units=False)
                 averaged = True
-            return self._detect(where, ids, xy, yaw)
+            out = self._detect(where, ids, xy, yaw)
         except BaseException:
-            if averaged:          # a frame the detector refuses leaves nothing in the average
+            if averaged and average is self._average:   # a frame the detector refuses leaves nothing in it
                 self._average.undo()
             raise
+        self._average = average
+        return out
 
     def _detect(self, where, ids, xy, yaw) -> TrackedFrame:
         """:meth:`update` of a frame whose ids and values are checked and averaged: the
@@ -511,6 +531,7 @@ class GroupTracker:
             raise ValueError(f"frame {timestamp!r}: affinity has shape {A.shape}, expected ({len(ids)}, {len(ids)})")
         if not np.all(np.isfinite(A)):
             raise ValueError(f"frame {timestamp!r}: affinity has NaN or infinite entries")
+        self._after_gap()
         if self.margin:
             A = self._hysteresis(ids, A)
         groups = self.detector.groups_from_affinity(A, T=self.T)
@@ -547,6 +568,7 @@ class GroupTracker:
         if twice:
             raise ValueError(f"frame {timestamp!r}: person(s) {twice} in more than one group; "
                              "each person belongs to one group at most")
+        self._after_gap()
         if self.smooth > 1:
             groups = self._smoothed(ids, groups)
         return self._assign(timestamp, groups)

@@ -732,3 +732,60 @@ def test_a_gap_longer_than_max_gap_starts_afresh_and_ids_go_on_counting():
     for bad in (0, -1.0, np.inf, True, "10"):
         with pytest.raises(ValueError, match="max_gap must be None or a positive finite number"):
             GroupTracker(MODEL, max_gap=bad)
+
+
+def test_a_gap_dissolves_groups_in_memory_and_forgets_positions_and_probabilities_but_a_refused_frame_does_not():
+    import datetime as dt
+
+    import ospace_lib
+
+    xy, yaw = _circle((0.0, 0.0), 3)
+    trio = [Frame(timestamp=t, ids=[1, 2, 3], xy=xy, yaw=yaw) for t in (0, 1)]
+    pair = Frame(timestamp=2, ids=[7, 8], xy=_circle((0.0, 0.0), 2)[0], yaw=_circle((0.0, 0.0), 2)[1])
+    # the trio is missing at t=2 (kept by memory); a gap dissolves it and the pair alike
+    tr = GroupTracker(MODEL, memory=5, max_gap=10)
+    tr.run(trio + [pair])
+    after = tr.update(Frame(timestamp=50, ids=[4, 5], xy=xy[:2] + 20, yaw=yaw[:2]))
+    assert sorted(e["members"] for e in after.events if e["type"] == "dissolved") == [[1, 2, 3], [7, 8]]
+    # average: the positions of before the gap are not averaged into the frame after it
+    far = Frame(timestamp=100, ids=[1, 2, 3], xy=xy * 5, yaw=yaw)    # the same people, spread 3.5 m apart
+    assert GroupTracker(MODEL, average=5, max_gap=10).run(trio + [far])[-1].groups == []
+    assert GroupTracker(MODEL, average=5).run(trio + [far])[-1].member_groups == [(1, 2, 3)]
+    # margin: no pair is held by the probabilities of before the gap
+    det = ospace_lib.pretrained()
+    a = np.full((3, 3), 0.9)
+    np.fill_diagonal(a, 1.0)
+    b = np.where(np.eye(3, dtype=bool), 1.0, det.cut() - 0.05)      # just under the cut, inside the margin
+    held = GroupTracker(det, margin=0.1)
+    gapped = GroupTracker(det, margin=0.1, max_gap=10)
+    for tracker in (held, gapped):
+        tracker.observe_affinity(0, [1, 2, 3], a)
+    assert held.observe_affinity(100, [1, 2, 3], b).member_groups == [(1, 2, 3)]
+    assert gapped.observe_affinity(100, [1, 2, 3], b).member_groups == []
+    # a frame refused after the gap changes nothing: the next frame is as if it never came
+    for refuse in (lambda tr: tr.update(Frame(timestamp=100, ids=[1, 2, 3], xy=xy, yaw=yaw)
+                                        .replace(xy=np.full((3, 2), np.nan), check_units=False)),
+                   lambda tr: tr.observe(100, [1, 2, 3], [[1, 9]])):
+        tr = GroupTracker(MODEL, memory=5, smooth=3, max_gap=10)
+        tr.run(trio + [Frame(timestamp=2, ids=[1, 2, 3], xy=xy, yaw=yaw)])
+        with pytest.raises(ValueError):
+            refuse(tr)
+        nxt = tr.update(Frame(timestamp=3, ids=[1, 2, 3], xy=xy, yaw=yaw))
+        assert nxt.member_groups == [(1, 2, 3)] and nxt.events == []
+    # frames without a timestamp between: the gap is counted from the last timestamped one
+    frames = [Frame(timestamp=0, ids=[1, 2, 3], xy=xy, yaw=yaw), Frame(timestamp=None, ids=[1, 2, 3], xy=xy, yaw=yaw),
+              Frame(timestamp=100, ids=[1, 2, 3], xy=xy, yaw=yaw)]
+    out = GroupTracker(MODEL, max_gap=10).run(frames)
+    assert out[1].events == [] and [e["type"] for e in out[2].events] == ["dissolved", "formed"]
+    # time zones count in a time of day; numpy months are calendar dates
+    utc, plus2 = dt.timezone.utc, dt.timezone(dt.timedelta(hours=2))
+    for stamps, gap, restarts in (([dt.time(9, 0, tzinfo=utc), dt.time(11, 30, tzinfo=plus2)], 3600, False),
+                                  ([np.datetime64("2026-01"), np.datetime64("2026-02")], 86400 * 40, False),
+                                  ([np.datetime64("2026-01"), np.datetime64("2026-03")], 86400 * 40, True)):
+        out = GroupTracker(MODEL, max_gap=gap).run([Frame(timestamp=t, ids=[1, 2, 3], xy=xy, yaw=yaw) for t in stamps])
+        assert bool(out[1].events) == restarts, stamps
+    tr = GroupTracker(MODEL, max_gap=10)
+    tr.update(Frame(timestamp=np.timedelta64(1, "M"), ids=[1, 2, 3], xy=xy, yaw=yaw))
+    with pytest.raises(ValueError, match="max_gap needs timestamps whose differences have a length in seconds"):
+        tr.update(Frame(timestamp=np.timedelta64(2, "M"), ids=[1, 2, 3], xy=xy, yaw=yaw))
+    assert GroupTracker(MODEL, k=2).k == 2           # k without smoothing: accepted, and unused
