@@ -71,7 +71,7 @@ an id is never given twice; the label-free cut (``calibrate``) keeps what it lea
 the room. ``max_gap=None`` (default): gaps are not looked at.
 
 The command line: ``python -m ospace_lib track --data CocktailParty --out track.jsonl
-[--average N] [--calibrate] [--smooth N] [--margin X] [--memory M] [--annotated-only]`` writes one JSON line per frame,
+[--average N] [--calibrate] [--smooth N] [--margin X] [--memory M] [--max-gap G] [--annotated-only]`` writes one JSON line per frame,
 ``{"timestamp": ..., "groups": [{"id": 3, "members": [ids...]}, ...], "events": [...]}``.
 """
 
@@ -731,10 +731,11 @@ def id_switches(tracked, gap: int = 30) -> int:
     return n
 
 
-def track_records(detector, frames, smooth=0, T=None, memory=0, margin=0.0, average=0, calibrate=False) -> list:
+def track_records(detector, frames, smooth=0, T=None, memory=0, margin=0.0, average=0, calibrate=False,
+                  max_gap=None) -> list:
     """The JSON records of :class:`GroupTracker` over ``frames``."""
     return [fr.record() for fr in GroupTracker(detector, smooth=smooth, T=T, memory=memory, margin=margin,
-                                               average=average, calibrate=calibrate).run(frames)]
+                                               average=average, calibrate=calibrate, max_gap=max_gap).run(frames)]
 
 
 # ---------------------------------------------------------------------- command line
@@ -754,6 +755,8 @@ def add_parser(sub) -> None:
                    help="hysteresis on the pair detector's probabilities, e.g. 0.1 (0: none)")
     t.add_argument("--memory", type=int, default=0,
                    help="frames a missing group keeps its id before it is dissolved (0: none)")
+    t.add_argument("--max-gap", type=float, default=None,
+                   help="a frame more than this after the last one (in the timestamps' unit) starts the tracker afresh")
     t.add_argument("--annotated-only", action="store_true", help="only the annotated frames (default: every frame)")
     t.add_argument("--method", default="affinity",
                    help="gcff (the dataset's published setting, or --stride and --mdl), or a pretrained name or "
@@ -791,7 +794,7 @@ def _detector(method, ds, stride=None, mdl=None):
 
 #: The ``track`` option of each GroupTracker parameter it sets.
 _TRACK_OPTIONS = {"smooth": "--smooth", "memory": "--memory", "margin": "--margin", "average": "--average",
-                  "calibrate": "--calibrate", "T": "--tuned-for"}
+                  "calibrate": "--calibrate", "T": "--tuned-for", "max_gap": "--max-gap"}
 
 
 def _as_option(e: ParameterError) -> str:
@@ -818,7 +821,7 @@ def cmd_track(args) -> None:
                            "setting for both")
     try:
         tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory, margin=args.margin,
-                               average=args.average, calibrate=args.calibrate)
+                               average=args.average, calibrate=args.calibrate, max_gap=args.max_gap)
     except ParameterError as e:   # the parameter's own option, where the command line has one
         raise DatasetError(_as_option(e)) from None
     try:

@@ -593,6 +593,16 @@ def test_track_takes_gcffs_setting_where_the_recording_has_none(synthetic, tmp_p
     assert [json.loads(x) for x in out.read_text().splitlines()] == json.loads(json.dumps(want))
     assert main(["track", "--data", str(synthetic.dsutils), "--out", str(out), "--stride", "0.7"]) == 2
     assert "--method affinity has none" in capsys.readouterr().err
+    # --max-gap: every frame after a gap longer than it starts afresh
+    assert main(["track", "--data", str(synthetic.dsutils), "--out", str(out), "--method", "gcff",
+                 "--stride", "0.7", "--mdl", "3.0", "--max-gap", "1e-9"]) == 0
+    gapped = track_records(GCFF(stride=0.7, mdl=3.0), load_dataset(synthetic.dsutils, annotated_only=False).frames,
+                           max_gap=1e-9)
+    assert [json.loads(x) for x in out.read_text().splitlines()] == json.loads(json.dumps(gapped)) != \
+        json.loads(json.dumps(want))
+    assert main(["track", "--data", str(synthetic.dsutils), "--out", str(out), "--method", "gcff",
+                 "--stride", "0.7", "--mdl", "3.0", "--max-gap", "-1"]) == 2
+    assert "--max-gap must be None or a positive finite number" in capsys.readouterr().err
 
 
 def test_smoothing_waits_for_a_person_the_tracker_lost_for_a_frame():
