@@ -330,7 +330,7 @@ def test_old_names_warn_and_still_answer():
         assert MODEL.predict([f]) == [[(4, 9)]]
     # the old one-argument form takes frames only: missing orientations fail as in the other detectors
     for xy_only in (None, xy, np.zeros((2, 2))):
-        with pytest.raises(ValueError, match="needs positions"):
+        with pytest.raises(ValueError, match=r"(orientations|positions) missing \(None\)"):
             MODEL.predict(xy_only, None)
 
 
