@@ -92,7 +92,7 @@ from .detection import Detector, as_frames, t_key
 from .neighbourhoods import components, triu_pairs
 from .groups import repeated_members
 from .validation import (ParameterError, UnitsWarning, _stacklevel_outside_library, check_ids, check_output_path,
-                         check_positions, person_ids, timestamp_value, units_problems)
+                         check_positions, person_ids, scalar_timestamp, timestamp_value, units_problems)
 
 __all__ = ["GroupTracker", "InputAverage", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
 
@@ -181,8 +181,8 @@ class InputAverage:
         t, self._t = self._t, self._t + 1
         oldest = t - self.window + 1
         out_xy, out_yaw = np.empty_like(xy), np.empty_like(yaw)
-        new, dropped = [], {}         # what undo() needs to put this frame back
-        for row, pid in enumerate(ids.tolist()):
+        pids, new, dropped = ids.tolist(), [], {}     # what undo() needs to put this frame back
+        for row, pid in enumerate(pids):
             if pid not in self._seen:
                 new.append(pid)
             hist = self._seen.setdefault(pid, deque())
@@ -197,7 +197,7 @@ class InputAverage:
         gone = {p: hist for p, hist in self._seen.items() if hist[-1][0] < oldest}
         for pid in gone:
             del self._seen[pid]
-        self._undo = (t, ids.tolist(), new, dropped, gone)
+        self._undo = (t, pids, new, dropped, gone)
         return out_xy, out_yaw
 
     def undo(self) -> None:
@@ -226,8 +226,7 @@ def _time_key(timestamp):
     """``(kind, value)`` by which a tracker orders frames, or None for a timestamp that
     cannot be ordered (None, a label); a ValueError naming the frame for a bool, a NaN or
     an infinite number, or a not-a-time."""
-    if isinstance(timestamp, np.ndarray) and timestamp.ndim == 0:   # np.asarray(t) of a scalar t
-        timestamp = timestamp[()]
+    timestamp = scalar_timestamp(timestamp)
     if isinstance(timestamp, (bool, np.bool_)):
         raise ValueError(f"frame {timestamp!r}: a bool is not a timestamp")
     t = timestamp_value(timestamp)
@@ -249,6 +248,11 @@ def _time_key(timestamp):
     if isinstance(timestamp, _dt.time):
         return "a time of day", timestamp
     return None
+
+
+def _dissolved(gid: int, members) -> dict:
+    """The event of group ``gid`` dissolved (its last ``members``)."""
+    return {"type": "dissolved", "group": gid, "members": sorted(members)}
 
 
 def _elapsed(kind: str, t, last) -> float:
@@ -425,10 +429,8 @@ class GroupTracker:
         if not self._gap:
             return
         self._gap = False
-        self._pending += [{"type": "dissolved", "group": gid, "members": sorted(pm)}
-                          for gid, pm in self._prev] + \
-                         [{"type": "dissolved", "group": gid, "members": sorted(pm)}
-                          for gid, pm, _ in self._missing]
+        self._pending += [_dissolved(gid, pm) for gid, pm in self._prev] + \
+                         [_dissolved(gid, pm) for gid, pm, _ in self._missing]
         self._prev, self._missing = [], []
         self._votes, self._state, self._away = {}, set(), {}
         self._linked = self._seen = np.zeros(0, dtype=np.int64)
@@ -649,7 +651,7 @@ class GroupTracker:
     def _assign(self, timestamp, groups) -> TrackedFrame:
         if _time_key(timestamp) is not None:
             # a 0-d array's value, not the array: a caller may refill one buffer every frame
-            self._last = timestamp[()] if isinstance(timestamp, np.ndarray) else timestamp
+            self._last = scalar_timestamp(timestamp)
         cur = [frozenset(g) for g in groups]
         pending, self._pending = self._pending, []
         pairs = []
@@ -708,7 +710,7 @@ class GroupTracker:
         self._missing = []
         for gid, pm, n in missing:
             if n > self.memory:
-                events.append({"type": "dissolved", "group": gid, "members": sorted(pm)})
+                events.append(_dissolved(gid, pm))
             else:
                 self._missing.append((gid, pm, n))
         self._prev = nxt

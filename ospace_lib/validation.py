@@ -27,7 +27,7 @@ import numpy as np
 
 __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
            "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "DEG_FRACTIONAL_SHARE", "DEG_FRACTIONAL_SUSPECT", "check_extent", "check_points", "check_positive",
-           "check_image_size", "timestamp_value", "check_output_path", "check_annotated", "ParameterError",
+           "check_image_size", "scalar_timestamp", "timestamp_value", "check_output_path", "check_annotated", "ParameterError",
            "check_groups", "person_id", "person_ids"]
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
@@ -214,6 +214,12 @@ def check_annotated(frames, what: str) -> list:
     return frames
 
 
+def scalar_timestamp(ts):
+    """A 0-d array's scalar (what ``np.asarray(t)`` makes of a timestamp ``t``); anything
+    else as it is."""
+    return ts[()] if isinstance(ts, np.ndarray) and ts.ndim == 0 else ts
+
+
 def timestamp_value(ts) -> Decimal | None:
     """A timestamp's value as an exact decimal: of a real number (``1 == 1.0``; a
     ``Decimal``, a 0-d array; a ``Fraction`` whose decimal does not end is rounded to 28
@@ -221,8 +227,7 @@ def timestamp_value(ts) -> Decimal | None:
     string that spells one (``"12.5"``, as data files write them); NaN and infinities
     included (the caller decides what they mean). None for anything else (None, a label
     like ``"empty"``, a bool, a date or a time span)."""
-    if isinstance(ts, np.ndarray) and ts.ndim == 0:  # what np.asarray(t) makes of a number
-        ts = ts[()]
+    ts = scalar_timestamp(ts)
     if isinstance(ts, (bool, np.bool_, np.timedelta64)):   # numpy counts a timedelta64 as a real number
         return None
     if isinstance(ts, Decimal):
