@@ -33,6 +33,10 @@ from .validation import check_positions
 #: Up to this many points :func:`close_pairs` measures every pair instead of building a tree.
 _BRUTE_FORCE = 48
 
+#: Up to this many edges :func:`components` runs a union-find in Python; more, scipy's
+#: sparse-graph components (the two cost the same near 700 edges on one core).
+_UNION_FIND_EDGES = 512
+
 __all__ = ["close_pairs", "components", "neighbourhoods", "predict_by_neighbourhood", "synthetic_crowd"]
 
 
@@ -89,9 +93,19 @@ def components(n: int, i, j) -> np.ndarray:
     """Connected components of ``n`` nodes joined by the edges ``(i[k], j[k])``.
 
     Returns labels ``0..C-1`` numbered in order of each component's first (lowest) node.
+    Up to :data:`_UNION_FIND_EDGES` edges a union-find in Python (a few microseconds an
+    edge, no sparse matrix to build); more, :func:`scipy.sparse.csgraph.connected_components`
+    (about 0.1 ms to set up, then far less an edge). Both give the same labels.
     """
-    i = np.asarray(i, dtype=np.int64).reshape(-1).tolist()
-    j = np.asarray(j, dtype=np.int64).reshape(-1).tolist()
+    i = np.asarray(i, dtype=np.int64).reshape(-1)
+    j = np.asarray(j, dtype=np.int64).reshape(-1)
+    if len(i) > _UNION_FIND_EDGES:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        graph = coo_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(n, n))
+        return _first_appearance(connected_components(graph, directed=False)[1])
+    i, j = i.tolist(), j.tolist()
     parent = list(range(n))
 
     def root(a):
@@ -100,7 +114,7 @@ def components(n: int, i, j) -> np.ndarray:
             a = parent[a]
         return a
 
-    for a, b in zip(i, j):  # union-find: a few microseconds an edge, no sparse matrix to build
+    for a, b in zip(i, j):  # union-find
         ra, rb = root(a), root(b)
         if ra != rb:
             if ra < rb:

@@ -153,6 +153,26 @@ def _renumber(lab):
     return np.array([first.setdefault(v, len(first)) for v in lab.tolist()])
 
 
+@pytest.mark.parametrize("n, edges", [(0, 0), (1, 0), (7, 3), (40, 600), (300, 2000), (300, 40)])
+def test_both_ways_of_finding_components_agree(n, edges, monkeypatch):
+    """The union-find (few edges) and scipy's sparse components (many) give the same labels,
+    numbered by each component's first node, for random graphs with repeated and
+    reversed edges and nodes alone."""
+    from ospace_lib import neighbourhoods as N
+
+    rng = np.random.default_rng(n + edges)
+    i, j = rng.integers(0, max(n, 1), (2, edges)) if n else (np.zeros(0, int), np.zeros(0, int))
+    i, j = np.r_[i, j[: edges // 4]], np.r_[j, i[: edges // 4]]
+    monkeypatch.setattr(N, "_UNION_FIND_EDGES", 10**9)
+    slow = components(n, i, j)
+    monkeypatch.setattr(N, "_UNION_FIND_EDGES", -1)
+    fast = components(n, i, j)
+    assert fast.dtype == slow.dtype == np.int64 and fast.tolist() == slow.tolist()
+    assert slow.tolist() == _renumber(slow).tolist()           # numbered by first appearance
+    if n:
+        assert (slow[i] == slow[j]).all()                      # every edge inside one component
+
+
 def test_a_crowd_of_150_runs_and_splits(affinity):
     xy, yaw, truth = synthetic_crowd(150, spacing=3.0, seed=1)
     hood = neighbourhoods(xy, yaw, reach=G.REACH_FACTOR * np.sqrt(3.0), stride=0.7)

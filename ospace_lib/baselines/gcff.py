@@ -885,14 +885,17 @@ def _run_small(PX, PY, QX, QY, hs, max_iter):
     return [np.asarray(x, dtype=np.int64) for x in seg]
 
 
-def _apart(xy, solve) -> list:
+def _apart(xy, solve, hood=None) -> list:
     """``solve(idx)`` (a list of label arrays, one a setting, for the people ``idx``) run on
     each group of people within reach of each other (:data:`FRAME_REACH`), the labels of
-    each group after those of the groups before it; one call when the frame is one group."""
+    each group after those of the groups before it; one call when the frame is one group.
+    ``hood``: those groups' labels (:func:`~ospace_lib.neighbourhoods.neighbourhoods` at
+    :data:`FRAME_REACH`), when the caller has them already."""
     from ..neighbourhoods import neighbourhoods
 
     P = len(xy)
-    hood = neighbourhoods(xy, reach=FRAME_REACH)
+    if hood is None:
+        hood = neighbourhoods(xy, reach=FRAME_REACH)
     if P < 2 or hood.max() == 0:
         return solve(np.arange(P))
     parts = [(idx, solve(idx)) for idx in _members(hood)]
@@ -907,7 +910,7 @@ def _apart(xy, solve) -> list:
     return out
 
 
-def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
+def _split_segments(xy, yaw, settings, max_iter, reach_factor=None, hood=None):
     """GCFF's labels of one frame for each ``(stride, mdl)`` of ``settings``, neighbourhood
     by neighbourhood; the same partitions as :meth:`GCFF._segment` (people out of reach of
     each other, :data:`FRAME_REACH`, solved as separate frames, the rest as a whole).
@@ -919,9 +922,10 @@ def _split_segments(xy, yaw, settings, max_iter, reach_factor=None):
     solve of a component lies within ``sqrt(mdl + H_k)`` of the proposal of a person k
     of another component, ``H_k`` the largest cost k held in its own solves. Where the
     check fails the components are merged and solved again (at worst: the whole frame).
+    ``hood``: the frame's neighbourhoods at :data:`FRAME_REACH`, when the caller has them.
     """
     return _apart(xy, lambda idx: _split_segments_one(xy[idx], yaw[idx], settings, max_iter, reach_factor)
-                  if len(idx) >= 2 else [np.zeros(len(idx), dtype=np.int64) for _ in settings])
+                  if len(idx) >= 2 else [np.zeros(len(idx), dtype=np.int64) for _ in settings], hood)
 
 
 def _split_segments_one(xy, yaw, settings, max_iter, reach_factor=None):

@@ -30,7 +30,7 @@ from typing import Sequence
 import numpy as np
 
 from .._compiled import speedups
-from ..baselines.gcff import GCFF, _split_segments
+from ..baselines.gcff import FRAME_REACH, GCFF, _split_segments
 from ..checkpoint import CheckpointError, build_detector, check_thresholds, register_kind, require, write_checkpoint
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres, same_exactly
 from ..validation import check_annotated, check_positions, frame_positions
@@ -146,14 +146,18 @@ def _people_around(hood, i, j) -> np.ndarray:
     return np.where(a == b, size[a], size[a] + size[b]).astype(float)
 
 
-def _gcff_labels(xy, yaw, grid: tuple, gcff_iter: int) -> list:
+def _gcff_labels(xy, yaw, grid: tuple, gcff_iter: int, hood=None) -> list:
     """GCFF's partition of the frame for each setting of ``grid`` (all settings solved
     together, neighbourhood by neighbourhood: :func:`~ospace_lib.baselines.gcff._split_segments`,
-    the partitions of :meth:`GCFF.partition <ospace_lib.baselines.gcff.GCFF.partition>`)."""
+    the partitions of :meth:`GCFF.partition <ospace_lib.baselines.gcff.GCFF.partition>`).
+    ``hood``: the frame's neighbourhoods at :data:`PAIR_REACH`, when known (GCFF splits at
+    the same reach, so they are its own)."""
     if len(xy) < 2 or not grid:
         return [np.zeros(len(xy), dtype=np.int64) for _ in grid]
+    if PAIR_REACH != FRAME_REACH:
+        hood = None
     try:
-        return _split_segments(xy, yaw, grid, gcff_iter)
+        return _split_segments(xy, yaw, grid, gcff_iter, hood=hood)
     except ValueError as e:     # a crowd too dense for one of the settings the features hold
         raise ValueError(f"the pair detector's GCFF features: {e}") from None
 
@@ -733,12 +737,13 @@ class AffinityDetector(Detector):
         if P < 2:
             e = np.zeros(0, dtype=np.int64)
             return [np.arange(P)] * len(thresholds), (e, e, np.zeros(0))
-        labels = _gcff_labels(xy, yaw, self.gcff_grid, self.gcff_iter)
         if P <= SMALL_FRAME:  # a few people: every pair scored, as on the whole frame
+            labels = _gcff_labels(xy, yaw, self.gcff_grid, self.gcff_iter)
             X, i, j = _frame_rows(xy, yaw, labels)
             prob = self._probabilities(X)
             return [average_link(P, prob, thr) for thr in thresholds], (i, j, prob)
         hood = _Neighbours(xy, PAIR_REACH)
+        labels = _gcff_labels(xy, yaw, self.gcff_grid, self.gcff_iter, hood=hood.hood)
         # the pairs scored: closer than PAIR_REACH, or together in some GCFF setting
         key = np.unique(np.concatenate([hood.i * P + hood.j, _together_keys(labels, P)]))
         i, j = key // P, key % P
