@@ -8,16 +8,20 @@ orientation) and counts the frames where a detector then puts the person and the
 together as a group of two: a phantom group. GCFF at Cocktail Party's setting and the
 committed pair detector (``ospace_lib.pretrained()``).
 
-Merge tracks closer than a body's width before the tracker sees them: nothing in the
-detectors can tell a duplicate from a companion standing close.
+Nothing in one frame tells a duplicate from a companion standing close, except how close:
+:func:`ospace_lib.duplicates.predict_without_duplicates` (and ``GroupTracker(merge_within=...)``)
+takes tracks closer than 0.1 m facing within 30 degrees as one person. The script runs each
+detector that way too, and counts the frames whose groups then differ from the frame's
+own groups without the copy (the copy counted in its person's group, or alone with them).
 
     python benchmarks/duplicate_tracks.py [--datasets CocktailParty SALSA] [--offset 0.03]
 
-Not a test: about ten seconds on the 2-core CPU.
+Not a test: about five seconds on the 2-core CPU.
 
 Measured on the AMD machine (offset 0.03 m): of Cocktail Party's 117 frames with someone
 alone, 75 get a phantom pair from the pair detector and 55 from GCFF; of SALSA's 22 such
-frames (every 10th frame), 13 and 5.
+frames (every 10th frame), 13 and 5. With the duplicates merged: no phantom pair, and the
+groups of every frame are those of the frame without the copy, for both detectors.
 """
 
 import argparse
@@ -60,13 +64,25 @@ def main(argv=None):
         if name == "SALSA":
             frames = frames[::args.salsa_step]
         cases = [c for c in (with_copy(f, args.offset) for f in frames) if c is not None]
-        counts = {}
+        counts, merged = {}, {}
         for label, det in detectors.items():
             counts[label] = sum(any(sorted(g) == [k, len(xy) - 1] for g in det.predict(xy, yaw).groups)
                                 for xy, yaw, k in cases)
+            merged[label] = sum(_merged_differs(det, xy, yaw, k) for xy, yaw, k in cases)
         print(f"{name}: {len(cases)} of {len(frames)} frames have someone alone; a copy of them "
-              f"{args.offset} m away makes a phantom pair in " + ", ".join(f"{v} ({k})" for k, v in counts.items()),
-              flush=True)
+              f"{args.offset} m away makes a phantom pair in " + ", ".join(f"{v} ({k})" for k, v in counts.items())
+              + "; with duplicates merged, the groups differ from the frame's own without the copy in "
+              + ", ".join(f"{v} ({k})" for k, v in merged.items()), flush=True)
+
+
+def _merged_differs(det, xy, yaw, k) -> bool:
+    """Whether the groups with the duplicates merged differ from the detector's groups of
+    the frame without the copy (the last row, a copy of row ``k``)."""
+    from ospace_lib.duplicates import predict_without_duplicates
+
+    own = det.predict(xy[:-1], yaw[:-1]).groups
+    got = predict_without_duplicates(det, xy, yaw).groups
+    return got != [sorted(g + [len(xy) - 1]) if k in g else g for g in own]
 
 
 if __name__ == "__main__":

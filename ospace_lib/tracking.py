@@ -70,8 +70,15 @@ the gap (votes, probabilities, positions) is read after it. Group ids go on coun
 an id is never given twice; the label-free cut (``calibrate``) keeps what it learned of
 the room. ``max_gap=None`` (default): gaps are not looked at.
 
+**Duplicate tracks** (``merge_within=d``): tracks closer than ``d`` metres facing within
+30 degrees of each other are one person tracked twice (:mod:`ospace_lib.duplicates`). The
+detector sees that person once, under their lowest id; the other ids get the same group
+(or none, for someone alone), so a duplicate of someone alone makes no group of two.
+``merge_within=None`` (default): every track is a person.
+
 The command line: ``python -m ospace_lib track --data CocktailParty --out track.jsonl
-[--average N] [--calibrate] [--smooth N] [--margin X] [--memory M] [--max-gap G] [--annotated-only]`` writes one JSON line per frame,
+[--average N] [--calibrate] [--smooth N] [--margin X] [--memory M] [--max-gap G] [--merge-within D]
+[--annotated-only]`` writes one JSON line per frame,
 ``{"timestamp": ..., "groups": [{"id": 3, "members": [ids...]}, ...], "events": [...]}``.
 """
 
@@ -89,6 +96,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .detection import Detector, as_frames, t_key
+from .duplicates import _duplicate_of, check_merge
 from .neighbourhoods import components, triu_pairs
 from .groups import repeated_members
 from .validation import (ParameterError, UnitsWarning, _stacklevel_outside_library, check_ids, check_output_path,
@@ -306,11 +314,15 @@ class GroupTracker:
         A frame more than this after the last timestamped one tracked starts afresh (see the module
         docstring); in the timestamps' unit for numbers, in seconds for dates and times.
         Frames whose timestamps cannot be ordered never do.
+    merge_within : float, optional
+        Tracks closer than this (metres) and facing within 30 degrees of each other are one
+        person tracked twice: the detector sees them once (see the module docstring). Say
+        0.1; None (default): every track is a person.
     """
 
     def __init__(self, detector: Detector, smooth: int = 0, k: int | None = None, min_overlap: float = 0.5,
                  T=None, memory: int = 0, margin: float = 0.0, average: int = 0, calibrate: bool = False,
-                 max_gap: float | None = None):
+                 max_gap: float | None = None, merge_within: float | None = None):
         if not hasattr(detector, "predict"):
             raise ParameterError(f"detector must be a Detector, got {type(detector).__name__}", "detector")
         self.detector = detector
@@ -350,6 +362,7 @@ class GroupTracker:
                                     or not 0 < max_gap < np.inf):
             raise ParameterError(f"max_gap must be None or a positive finite number, got {max_gap!r}", "max_gap")
         self.max_gap = None if max_gap is None else float(max_gap)
+        self.merge_within = None if merge_within is None else check_merge(merge_within, name="merge_within")[0]
         if T is not None:
             try:
                 T = t_key(T)
@@ -477,7 +490,10 @@ class GroupTracker:
             ids, xy, yaw = [ids[k] for k in order], xy[order], yaw[order]
         from .datasets import Frame
 
-        now = Frame(timestamp=where, ids=ids, xy=xy, yaw=yaw, check_units=False)
+        # duplicate tracks (merge_within): the detector sees each person once, under their lowest id
+        keep = np.arange(len(ids)) if self.merge_within is None else _duplicate_of(xy, yaw, self.merge_within)
+        kept = np.flatnonzero(keep == np.arange(len(ids)))
+        now = Frame(timestamp=where, ids=[ids[k] for k in kept], xy=xy[kept], yaw=yaw[kept], check_units=False)
         try:
             if self._online is not None:
                 if self._online.detector is not self.detector:
@@ -497,11 +513,16 @@ class GroupTracker:
             except TypeError:
                 named = ValueError(f"frame {where!r}: {e}")
             raise named from None
-        if det is None:
-            return self._observe(where, ids, [g for g in groups if len(g) >= 2])
-        if self.margin:
-            return self._observe_affinity(where, ids, det.extras["affinity"])
-        return self._observe(where, ids, [tuple(ids[p] for p in g) for g in det.groups])
+        if det is not None and self.margin:     # the hysteresis on the pairs of the people the detector saw
+            groups = self._affinity_groups(where, now.ids, det.extras["affinity"])
+        elif det is not None:
+            groups = [tuple(now.ids[p] for p in g) for g in det.groups]
+        if len(kept) < len(ids):    # each duplicate into its person's group
+            also = {}
+            for p in np.flatnonzero(keep != np.arange(len(ids))):
+                also.setdefault(ids[keep[p]], []).append(ids[p])
+            groups = [tuple(g) + tuple(d for m in g for d in also.get(m, ())) for g in groups]
+        return self._observe(where, ids, [g for g in groups if len(g) >= 2])
 
     def _check_units(self, where, frame, xy, yaw) -> None:
         """Warn (a UnitsWarning naming the frame) the first time a frame's raw positions or
@@ -528,6 +549,11 @@ class GroupTracker:
 
     def _observe_affinity(self, timestamp, ids, affinity) -> TrackedFrame:
         """:meth:`observe_affinity` of a frame whose ``ids`` :meth:`_admit` has passed."""
+        return self._observe(timestamp, ids, self._affinity_groups(timestamp, ids, affinity))
+
+    def _affinity_groups(self, timestamp, ids, affinity) -> list:
+        """The groups (tuples of ``ids``) of pair probabilities ``affinity`` whose rows are
+        ``ids``: the hysteresis (``margin``), then the detector's clustering."""
         A = np.array(affinity, dtype=float)
         if A.shape != (len(ids), len(ids)):
             raise ValueError(f"frame {timestamp!r}: affinity has shape {A.shape}, expected ({len(ids)}, {len(ids)})")
@@ -536,8 +562,7 @@ class GroupTracker:
         self._after_gap()
         if self.margin:
             A = self._hysteresis(ids, A)
-        groups = self.detector.groups_from_affinity(A, T=self.T)
-        return self._observe(timestamp, ids, [tuple(ids[p] for p in g) for g in groups])
+        return [tuple(ids[p] for p in g) for g in self.detector.groups_from_affinity(A, T=self.T)]
 
     def observe(self, timestamp, ids, groups) -> TrackedFrame:
         """Track one frame whose groups are already known: ``ids``, everyone present
@@ -734,10 +759,11 @@ def id_switches(tracked, gap: int = 30) -> int:
 
 
 def track_records(detector, frames, smooth=0, T=None, memory=0, margin=0.0, average=0, calibrate=False,
-                  max_gap=None) -> list:
+                  max_gap=None, merge_within=None) -> list:
     """The JSON records of :class:`GroupTracker` over ``frames``."""
     return [fr.record() for fr in GroupTracker(detector, smooth=smooth, T=T, memory=memory, margin=margin,
-                                               average=average, calibrate=calibrate, max_gap=max_gap).run(frames)]
+                                               average=average, calibrate=calibrate, max_gap=max_gap,
+                                               merge_within=merge_within).run(frames)]
 
 
 # ---------------------------------------------------------------------- command line
@@ -759,6 +785,8 @@ def add_parser(sub) -> None:
                    help="frames a missing group keeps its id before it is dissolved (0: none)")
     t.add_argument("--max-gap", type=float, default=None,
                    help="a frame more than this after the last one (in the timestamps' unit) starts the tracker afresh")
+    t.add_argument("--merge-within", type=float, default=None,
+                   help="tracks closer than this many metres, facing alike, are one person tracked twice (e.g. 0.1)")
     t.add_argument("--annotated-only", action="store_true", help="only the annotated frames (default: every frame)")
     t.add_argument("--method", default="affinity",
                    help="gcff (the dataset's published setting, or --stride and --mdl), or a pretrained name or "
@@ -796,7 +824,8 @@ def _detector(method, ds, stride=None, mdl=None):
 
 #: The ``track`` option of each GroupTracker parameter it sets.
 _TRACK_OPTIONS = {"smooth": "--smooth", "memory": "--memory", "margin": "--margin", "average": "--average",
-                  "calibrate": "--calibrate", "T": "--tuned-for", "max_gap": "--max-gap"}
+                  "calibrate": "--calibrate", "T": "--tuned-for", "max_gap": "--max-gap",
+                  "merge_within": "--merge-within"}
 
 
 def _as_option(e: ParameterError) -> str:
@@ -823,7 +852,8 @@ def cmd_track(args) -> None:
                            "setting for both")
     try:
         tracker = GroupTracker(det, smooth=args.smooth, T=args.tuned_for, memory=args.memory, margin=args.margin,
-                               average=args.average, calibrate=args.calibrate, max_gap=args.max_gap)
+                               average=args.average, calibrate=args.calibrate, max_gap=args.max_gap,
+                               merge_within=args.merge_within)
     except ParameterError as e:   # the parameter's own option, where the command line has one
         raise DatasetError(_as_option(e)) from None
     try:
