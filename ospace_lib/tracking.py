@@ -74,7 +74,9 @@ the room. ``max_gap=None`` (default): gaps are not looked at.
 30 degrees of each other are one person tracked twice (:mod:`ospace_lib.duplicates`). The
 detector sees that person once, under their lowest id; the other ids get the same group
 (or none, for someone alone), so a duplicate of someone alone makes no group of two.
-``merge_within=None`` (default): every track is a person.
+``merge_within=None`` (default): every track is a person. It acts in :meth:`GroupTracker.update`,
+which has the positions; ``observe`` and ``observe_affinity`` take the groups or the pair
+probabilities they are given as they are.
 
 The command line: ``python -m ospace_lib track --data CocktailParty --out track.jsonl
 [--average N] [--calibrate] [--smooth N] [--margin X] [--memory M] [--max-gap G] [--merge-within D]
