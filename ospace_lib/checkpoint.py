@@ -89,7 +89,10 @@ def write_checkpoint(path, kind: str, manifest: dict, arrays: dict) -> Path:
     text = json.dumps({**head, **manifest}, indent=1, sort_keys=True, default=_json_default)
     if path.is_dir():
         raise IsADirectoryError(f"{path}: is a folder; give the checkpoint's file name (say {path / 'detector.npz'})")
-    tmp = path.with_name(path.name + ".tmp")
+    if path.exists() and not path.is_file():
+        raise OSError(f"{path}: not a regular file; give the checkpoint's file name")
+    final = path.resolve() if path.is_symlink() else path      # a link keeps pointing at the new file
+    tmp = final.with_name(final.name + ".tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED) as z:
@@ -97,7 +100,7 @@ def write_checkpoint(path, kind: str, manifest: dict, arrays: dict) -> Path:
                 info = zipfile.ZipInfo(name, date_time=_EPOCH)
                 info.external_attr = 0o644 << 16
                 z.writestr(info, data)
-        tmp.replace(path)
+        tmp.replace(final)
     except OSError as e:      # a read-only folder, a full disk: name the file asked for, leave nothing behind
         tmp.unlink(missing_ok=True)
         raise type(e)(f"{path}: cannot write the checkpoint ({e.strerror or e})") from None

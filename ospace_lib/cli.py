@@ -62,6 +62,7 @@ def cmd_predict(args):
 
     _writable(args.out)
     ds = _load(args.data, args.angle, annotated_only=not args.all_frames)
+    _writable(args.out, ds, args.model)
     adapt = _adapt_frames(ds, args.adapt_frames) if args.adapt_frames is not None else None
     if args.method == "gcff":
         from .baselines.gcff import GCFF
@@ -160,12 +161,14 @@ def cmd_score(args):
     _print_notes(ds)
 
 
-def _writable(path) -> Path:
-    """:func:`~ospace_lib.validation.check_output_path`, its refusal as a CliError."""
+def _writable(path, ds=None, *more) -> Path:
+    """:func:`~ospace_lib.validation.check_output_path`, its refusal as a CliError; with a
+    dataset ``ds`` (and ``more`` files read), the output may not be one of its files."""
     from .validation import check_output_path
 
+    inputs = (ds.source_files() if ds is not None else []) + [Path(m) for m in more if m and Path(m).is_file()]
     try:
-        return check_output_path(path)
+        return check_output_path(path, inputs)
     except ValueError as e:
         raise CliError(str(e)) from None
 
@@ -177,6 +180,7 @@ def cmd_train(args):
         raise CliError("training on several rooms at once is not supported yet: give one --data")
     _writable(args.out)
     ds = _load(args.data[0])
+    _writable(args.out, ds)
     try:
         parts = split_parts(len(ds), args.split)
     except ValueError as e:           # the command's --split, not the recording
@@ -376,13 +380,15 @@ def main(argv=None) -> int:
     from .fetch import FetchError
     from .model import MobileNetWeightsError
     from .predictions import PredictionError
+    from .validation import OutputError
 
     args = build_parser().parse_args(_slices_joined(sys.argv[1:] if argv is None else argv))
     with warnings.catch_warnings():
         # a warning is one line, "warning: ...", not the library's source line that raised it
         warnings.showwarning = lambda message, category, *_a, **_k: print(
             f"warning: {message}", file=sys.stderr)
-        return _run(args, DatasetError, FetchError, PredictionError, MobileNetWeightsError, CheckpointError)
+        return _run(args, DatasetError, FetchError, PredictionError, MobileNetWeightsError, CheckpointError,
+                    OutputError)
 
 
 def _run(args, *mine) -> int:

@@ -59,6 +59,10 @@ KNOWN_DATASETS = {
 }
 
 
+#: The files of a recording's folder that the loaders read (GCFF's ``.mat`` files, DS_utils' text files).
+SOURCE_FILES = ("features.mat", "groundtruth.mat", "settings_gc.mat", "features.txt", "group_names.txt")
+
+
 class DatasetError(ValueError):
     """A dataset file is missing, malformed or inconsistent (the message says where)."""
 
@@ -214,6 +218,13 @@ class Dataset:
         more = f" (and {len(self.notes) - 1} more notes: Dataset.notes lists them)" if len(self.notes) > 1 else ""
         return f"note: {self.notes[0]}{more}"
 
+    def source_files(self) -> list:
+        """The files in :attr:`path` that a loader reads (those that exist): what a
+        command's output must not replace."""
+        if self.path is None or not Path(self.path).is_dir():
+            return []
+        return [Path(self.path) / n for n in SOURCE_FILES if (Path(self.path) / n).is_file()]
+
     def __len__(self):
         return len(self.frames)
 
@@ -321,7 +332,9 @@ def _check_groups(src, where, ids, groups, notes):
     for g in groups:
         if len(g) >= 2:
             for m in g:
-                if m in seen or g.count(m) > 1:
+                if g.count(m) > 1:
+                    raise DatasetError(f"{src}: {where}: person {m} is listed twice in the group {list(g)}")
+                if m in seen:
                     raise DatasetError(f"{src}: {where}: person {m} is in two groups")
                 seen[m] = g
     out = []
@@ -572,7 +585,7 @@ def _load_dsutils(folder: Path, name: str, annotated_only: bool, angle: str) -> 
         elif w - 3 != n_angles:
             raise DatasetError(f"{fpath}: {where}: {w - 3} angles per person, earlier lines have {n_angles}")
         if angle == "body" and n_angles == 1:
-            raise ValueError(f"{fpath}: angle='body' asks for body orientations, but this file has one "
+            raise DatasetError(f"{fpath}: angle='body' asks for body orientations, but this file has one "
                              "orientation per person ('ID x y theta'); leave angle='head'")
         col = 3 if angle == "head" else 4
         ids, xy, yaw = [], [], []
@@ -752,7 +765,7 @@ def load_dataset(name_or_path, *, annotated_only: bool = True, angle: str = "hea
     name = str(name_or_path) if str(name_or_path) in KNOWN_DATASETS else _name_for(folder)
     if (folder / "features.mat").is_file() or (folder / "groundtruth.mat").is_file():
         if angle == "body":
-            raise ValueError(f"{folder}: angle='body' asks for body orientations, but GCFF's features.mat has "
+            raise DatasetError(f"{folder}: angle='body' asks for body orientations, but GCFF's features.mat has "
                              "one orientation per person; leave angle='head'")
         return _load_gcff(folder, name, annotated_only)
     if (folder / "features.txt").is_file() or (folder / "group_names.txt").is_file():

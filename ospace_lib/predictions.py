@@ -16,7 +16,7 @@ import numpy as np
 from .datasets import Dataset
 from .groups import repeated_members
 from .metrics import score_both
-from .validation import timestamp_value
+from .validation import output_file, timestamp_value
 
 __all__ = ["PredictionError", "write_predictions", "read_predictions", "groups_for_frames",
            "score_prediction_file", "parse_frames", "check_frames"]
@@ -40,7 +40,7 @@ def write_predictions(path, frames: Sequence, groups: Sequence[Sequence[Sequence
         raise ValueError(f"{len(frames)} frames but {len(groups)} group lists")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", encoding="utf-8") as fh:
+    with output_file(path) as fh:
         for f, gs in zip(frames, groups):
             clean = [sorted(int(m) for m in g) for g in gs if len(g) >= 2]
             clean.sort()
@@ -53,7 +53,7 @@ def read_predictions(path) -> dict:
     path = Path(path)
     if path.is_dir():
         raise PredictionError(f"{path}: is a folder; give the prediction file (.jsonl) itself")
-    if not path.is_file():
+    if not path.exists():      # a pipe or /dev/stdin reads as a file does
         raise PredictionError(f"{path}: prediction file not found")
     out = {}
     try:
@@ -91,6 +91,9 @@ def _check_groups(gs, where) -> list:
         raise PredictionError(f"{where}: groups must be a list of lists of person ids (or of the tracker's "
                               f"{{\"id\": ..., \"members\": [...]}}), got {gs!r}")
     for g in gs:
+        if not g:
+            raise PredictionError(f"{where}: an empty group ({gs!r}); a group lists its people "
+                                  "(groups of one are allowed, and never count in the metric)")
         for m in g:
             if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m != int(m):
                 raise PredictionError(f"{where}: person id {m!r} is not a whole number (in group {g!r})")

@@ -94,6 +94,7 @@ import sys
 import warnings
 from collections import deque
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -101,7 +102,7 @@ from .detection import Detector, as_frames, t_key
 from .duplicates import _duplicate_of, check_merge
 from .neighbourhoods import components, triu_pairs
 from .groups import repeated_members
-from .validation import (ParameterError, UnitsWarning, _stacklevel_outside_library, check_ids, check_output_path,
+from .validation import (ParameterError, UnitsWarning, _stacklevel_outside_library, check_ids, check_output_path, output_file,
                          check_positions, person_ids, scalar_timestamp, timestamp_value, units_problems)
 
 __all__ = ["GroupTracker", "InputAverage", "TrackedGroup", "TrackedFrame", "id_switches", "track_records"]
@@ -239,6 +240,10 @@ def _time_key(timestamp):
     timestamp = scalar_timestamp(timestamp)
     if isinstance(timestamp, (bool, np.bool_)):
         raise ValueError(f"frame {timestamp!r}: a bool is not a timestamp")
+    if isinstance(timestamp, (np.ndarray, list, tuple, dict, set, frozenset)):
+        # a label must be one value too: an array or a list here is a mistake, not a name
+        raise ValueError(f"frame {timestamp!r}: a timestamp is one value (a number, a string, a date or time, "
+                         f"or None), not a {type(timestamp).__name__}")
     t = timestamp_value(timestamp)
     if t is not None:
         if not t.is_finite():
@@ -547,7 +552,17 @@ class GroupTracker:
             raise ValueError(f"frame {timestamp!r}: observe_affinity needs a detector that clusters pair "
                              f"probabilities (groups_from_affinity, as the pair detector has); "
                              f"{type(self.detector).__name__} has none")
-        return self._observe_affinity(timestamp, self._admit(timestamp, ids), affinity)
+        A = np.array(affinity, dtype=float)
+        if A.ndim == 2 and A.shape[0] == A.shape[1] and np.all(np.isfinite(A)):
+            # what a pair detector gives: probabilities, the same both ways (the shape and
+            # NaN are checked with the frame's ids, below)
+            if A.size and (A.min() < 0 or A.max() > 1):
+                raise ValueError(f"frame {timestamp!r}: affinity holds values outside [0, 1] "
+                                 f"({A.min():g} to {A.max():g}); it is a matrix of pair probabilities")
+            if not np.allclose(A, A.T, rtol=0, atol=1e-6):
+                raise ValueError(f"frame {timestamp!r}: affinity is not symmetric (the largest difference between "
+                                 f"A[i, j] and A[j, i] is {np.abs(A - A.T).max():g}); a pair has one probability")
+        return self._observe_affinity(timestamp, self._admit(timestamp, ids), A)
 
     def _observe_affinity(self, timestamp, ids, affinity) -> TrackedFrame:
         """:meth:`observe_affinity` of a frame whose ``ids`` :meth:`_admit` has passed."""
@@ -859,10 +874,11 @@ def cmd_track(args) -> None:
     except ParameterError as e:   # the parameter's own option, where the command line has one
         raise DatasetError(_as_option(e)) from None
     try:
-        out = check_output_path(args.out)
+        read = ds.source_files() + ([Path(args.method)] if Path(args.method).is_file() else [])  # a checkpoint
+        out = check_output_path(args.out, read)
     except ValueError as e:
         raise DatasetError(str(e)) from None
-    with open(out, "w", encoding="utf-8") as fh:
+    with output_file(out) as fh:        # all or nothing: a frame refused leaves an earlier file as it was
         for f in ds.frames:
             try:
                 rec = tracker.update(f).record()

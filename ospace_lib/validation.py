@@ -27,7 +27,7 @@ import numpy as np
 
 __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
            "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "DEG_FRACTIONAL_SHARE", "DEG_FRACTIONAL_SUSPECT", "check_extent", "check_points", "check_positive",
-           "check_image_size", "scalar_timestamp", "timestamp_value", "check_output_path", "check_annotated", "ParameterError",
+           "check_image_size", "scalar_timestamp", "timestamp_value", "check_output_path", "output_file", "OutputError", "check_annotated", "ParameterError",
            "check_groups", "person_id", "person_ids"]
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
@@ -247,12 +247,22 @@ def timestamp_value(ts) -> Decimal | None:
     return None
 
 
-def check_output_path(path) -> Path:
+class OutputError(OSError):
+    """An output file cannot be written where it was asked for (the message names it)."""
+
+
+def check_output_path(path, inputs=()) -> Path:
     """An output file's ``path``, its folder made and checked writable, before a long run
-    writes it (so that a run is not lost at its end); a ValueError says why it cannot be."""
+    writes it (so that a run is not lost at its end); a ValueError says why it cannot be.
+    ``inputs`` are the files the run reads: the output may not be one of them (a
+    recording overwritten by its own predictions is lost)."""
     path = Path(path)
     if path.is_dir():
         raise ValueError(f"{path}: is a folder; give a file name for the output")
+    for src in inputs:
+        src = Path(src)
+        if path.exists() and src.exists() and os.path.samefile(path, src) or path.resolve() == src.resolve():
+            raise ValueError(f"{path}: is a file this command reads ({src}); give another file for the output")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -264,6 +274,32 @@ def check_output_path(path) -> Path:
         raise ValueError(f"{path}: cannot write there ({e.strerror or e})") from None
     probe.unlink()
     return path
+
+
+@contextlib.contextmanager
+def output_file(path):
+    """Open ``path`` to write text, all or nothing: a regular file (or a new one) is
+    written beside it under a temporary name and takes its place only when the block ends
+    without an error, so a run that fails leaves the earlier file as it was. A link
+    (``/dev/stdout``) and anything not a regular file (a pipe, a device) is written
+    through as it is, never replaced. An error in writing is an :class:`OutputError` that
+    names the file."""
+    path = Path(path)
+    direct = path.is_symlink() or (path.exists() and not path.is_file())
+    tmp = path if direct else path.with_name(f".{path.name}.partial")
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            yield fh
+        if not direct:
+            os.replace(tmp, path)
+    except OSError as e:
+        if not direct:
+            tmp.unlink(missing_ok=True)
+        raise OutputError(f"{path}: cannot write it ({e.strerror or e})") from None
+    except BaseException:
+        if not direct:
+            tmp.unlink(missing_ok=True)
+        raise
 
 
 def _median_nearest_neighbour(xy: np.ndarray) -> float:

@@ -316,6 +316,27 @@ def test_a_checkpoint_that_cannot_be_written_names_its_file_and_leaves_nothing(t
     assert sorted(p.name for p in tmp_path.iterdir()) == []                  # no .tmp left behind
 
 
+def test_a_checkpoint_is_written_through_a_link_and_never_over_a_device(tmp_path):
+    """Written as root, replacing a path's entry would replace a device (``/dev/full``)
+    or a link (``/dev/stdout``) with a plain file: a link's target gets the checkpoint,
+    and anything not a regular file is refused."""
+    import os
+
+    from ospace_lib.checkpoint import write_checkpoint
+
+    real, link = tmp_path / "real.npz", tmp_path / "link.npz"
+    real.write_bytes(b"old")
+    link.symlink_to(real)
+    write_checkpoint(link, "test", {}, {"a": np.zeros(2)})
+    assert link.is_symlink() and zipfile.is_zipfile(real)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.npz", "real.npz"]
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(OSError, match=rf"^{fifo}: not a regular file"):
+        write_checkpoint(fifo, "test", {}, {"a": np.zeros(2)})
+    assert not fifo.is_file() and fifo.exists()
+
+
 def test_a_network_too_large_to_load_is_not_saved(tmp_path, monkeypatch):
     from ospace_lib import detector as D
 

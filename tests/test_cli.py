@@ -383,3 +383,63 @@ def test_train_the_pair_detector_on_ones_own_recording(load_named, tmp_path, cap
     assert main(["train", "--method", "affinity", "--epochs", "3", "--data", "CoffeeBreak/Seq1",
                  "--out", str(out)]) == 2
     assert "--epochs is for the networks" in capsys.readouterr().err
+
+
+def _annotated_pair(folder):
+    """Three frames of two people facing each other, annotated as a pair."""
+    folder.mkdir()
+    (folder / "features.txt").write_text("".join(f"{t}.0 ID_001 1.0 1.0 0.0 ID_002 2.0 1.0 3.1416\n" for t in (1, 2, 3)))
+    (folder / "group_names.txt").write_text("".join(f"{t}.0 < ID_001 ID_002 >\n" for t in (1, 2, 3)))
+    return folder
+
+
+@pytest.mark.parametrize("command", [["predict", "--method", "gcff", "--stride", "0.7", "--mdl", "3"], ["track"]])
+@pytest.mark.parametrize("name", ["features.txt", "group_names.txt"])
+def test_an_output_never_replaces_the_recording_it_reads(command, name, tmp_path, capsys):
+    rec = _annotated_pair(tmp_path / "rec")
+    before = (rec / name).read_bytes()
+    assert main([*command, "--data", str(rec), "--out", str(rec / name)]) == 2
+    assert capsys.readouterr().err == (f"error: {rec / name}: is a file this command reads ({rec / name}); "
+                                       "give another file for the output\n")
+    assert (rec / name).read_bytes() == before
+    assert main([*command, "--data", str(rec), "--out", str(rec / "out.jsonl")]) == 0   # beside it is fine
+
+
+def test_a_run_that_fails_leaves_the_earlier_output_as_it_was(tmp_path, capsys):
+    """The tracker writes frame by frame: a frame refused mid-run (here 30 people for a
+    model of 25 slots) must not leave a truncated file in place of the earlier one."""
+    rec = _annotated_pair(tmp_path / "rec")
+    crowd = " ".join(f"ID_{k:03d} {k % 6 * 0.9:.1f} {k // 6 * 0.9:.1f} 0.0" for k in range(1, 31))
+    (rec / "features.txt").write_text("1.0 ID_001 1.0 1.0 0.0 ID_002 2.0 1.0 3.1416\n"
+                                      f"2.0 {crowd}\n3.0 ID_001 1.0 1.0 0.0 ID_002 2.0 1.0 3.1416\n")
+    out = tmp_path / "old.jsonl"
+    out.write_text("EARLIER\n")
+    assert main(["track", "--method", "anyroom", "--data", str(rec), "--out", str(out)]) == 2
+    assert "frame 2.0: 30 people, more than the 25 slots" in capsys.readouterr().err
+    assert out.read_text() == "EARLIER\n" and sorted(p.name for p in tmp_path.iterdir()) == ["old.jsonl", "rec"]
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/dev/full"), reason="needs /dev/full")
+@pytest.mark.parametrize("command", [["predict", "--method", "gcff", "--stride", "0.7", "--mdl", "3"], ["track"]])
+def test_an_output_that_cannot_be_written_is_named(command, tmp_path, capsys):
+    rec = _annotated_pair(tmp_path / "rec")
+    assert main([*command, "--data", str(rec), "--out", "/dev/full"]) == 2
+    assert capsys.readouterr().err == "error: /dev/full: cannot write it (No space left on device)\n"
+
+
+def test_messages_say_what_is_wrong_with_a_recording_or_a_prediction(tmp_path, capsys):
+    rec = _annotated_pair(tmp_path / "rec")
+    assert main(["predict", "--method", "gcff", "--stride", "0.7", "--mdl", "3", "--angle", "body",
+                 "--data", str(rec), "--out", str(tmp_path / "p.jsonl")]) == 2
+    assert capsys.readouterr().err.startswith(f"error: {rec / 'features.txt'}: angle='body' asks for body")
+    pred = tmp_path / "p.jsonl"
+    pred.write_text('{"timestamp": 1.0, "groups": [[1]]}\n{"timestamp": 2.0, "groups": [[1, 2]]}\n'
+                    '{"timestamp": 3.0, "groups": [[]]}\n')
+    assert main(["score", "--data", str(rec), "--pred", str(pred)]) == 2
+    assert capsys.readouterr().err.startswith(f"error: {pred}: line 3: an empty group ([[]])")
+    assert main(["score", "--data", str(rec), "--pred", "/dev/null"]) == 2      # exists, holds nothing
+    assert capsys.readouterr().err == "error: /dev/null: no prediction for 3 frame(s), timestamps 1.0, 2.0, 3.0\n"
+    (rec / "group_names.txt").write_text("1.0 < ID_001 ID_001 ID_002 >\n")
+    assert main(["score", "--data", str(rec), "--pred", str(pred)]) == 2
+    assert capsys.readouterr().err == (f"error: {rec / 'group_names.txt'}: line 1: person 1 is listed twice in "
+                                       "the group [1, 1, 2]\n")

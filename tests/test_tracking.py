@@ -207,6 +207,9 @@ def test_a_tracker_refuses_frames_it_cannot_take():
            (lambda: tr.update(_record(11, [1, 2, 3, 4])), "frame 11: 4 ids for 3 people"),
            (lambda: tr.update(_record(11, [1, 2])), "frame 11: 2 ids for 3 people"),
            (lambda: tr.update(_record("9.5", [1, 2, 3])), r"frame '9.5': not after the last frame tracked \(10\)"),
+           (lambda: tr.observe(np.array([9.0]), [1, 2], [(1, 2)]), r"frame array\(\[9\.\]\): a timestamp is one value"),
+           (lambda: tr.observe([11, 12], [1, 2], [(1, 2)]), "a timestamp is one value .* not a list"),
+           (lambda: tr.observe({"t": 11}, [1, 2], [(1, 2)]), "not a dict"),
            (lambda: GroupTracker(MODEL, T="0.5"), "T must be None, '2/3' or '1'")]
     for call, message in bad:
         with pytest.raises(ValueError, match=message):
@@ -345,6 +348,10 @@ def test_the_margin_needs_pair_probabilities():
         tr.observe_affinity(7, [1, 2, 3], np.eye(2))
     with pytest.raises(ValueError, match="frame 8.*NaN"):
         tr.observe_affinity(8, [1, 2], np.array([[1.0, np.nan], [np.nan, 1.0]]))
+    with pytest.raises(ValueError, match=r"frame 8: affinity holds values outside \[0, 1\] \(-3 to 7\)"):
+        tr.observe_affinity(8, [1, 2], np.array([[1.0, 7.0], [-3.0, 1.0]]))
+    with pytest.raises(ValueError, match="frame 8: affinity is not symmetric .* 0.1"):
+        tr.observe_affinity(8, [1, 2], np.array([[1.0, 0.2], [0.3, 1.0]]))
     # ids beyond 32 bits keep their pairs apart
     big = [2 ** 40, 2 ** 40 + 1]
     assert tr.observe_affinity(9, big, np.array([[1, 0.9], [0.9, 1]])).member_groups == [tuple(big)]

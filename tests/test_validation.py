@@ -317,3 +317,23 @@ def test_a_frames_groups_are_checked_as_the_loaders_check_them():
         with pytest.raises(ValueError, match=r"^frame 5: .*" + message):
             Frame(timestamp=5, ids=[1, 2, 3], xy=xy, yaw=yaw, groups=groups)
     assert check_groups([]) == () and check_groups([(1, 2), ()]) == ((1, 2),)   # an empty .mat row: nobody
+
+
+def test_an_output_file_is_all_or_nothing_and_writes_through_a_link(tmp_path):
+    from ospace_lib.validation import OutputError, output_file
+
+    out = tmp_path / "p.jsonl"
+    out.write_text("EARLIER\n")
+    with pytest.raises(RuntimeError):
+        with output_file(out) as fh:
+            fh.write("half\n")
+            raise RuntimeError("the run fails")
+    assert out.read_text() == "EARLIER\n" and sorted(p.name for p in tmp_path.iterdir()) == ["p.jsonl"]
+    link = tmp_path / "link.jsonl"
+    link.symlink_to(out)
+    with output_file(link) as fh:
+        fh.write("new\n")
+    assert link.is_symlink() and out.read_text() == "new\n"
+    with pytest.raises(OutputError, match=rf"^{tmp_path / 'no' / 'p.jsonl'}: cannot write it"):
+        with output_file(tmp_path / "no" / "p.jsonl") as fh:
+            pass
