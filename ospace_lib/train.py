@@ -23,7 +23,7 @@ from .features import MAX_PEOPLE, Normalizer, encode_scenes
 from .model import OSpaceNet, RoomEncoder
 from .ospace import Grid, fit_stride, frame_heatmap, person_targets
 
-__all__ = ["TrainConfig", "example_weights", "flipped_examples", "fit", "train_epochs", "set_seed", "seeded",
+__all__ = ["TrainConfig", "example_weights", "weighted_heatmap_loss", "flipped_examples", "fit", "train_epochs", "set_seed", "seeded",
            "EarlyStopping", "tune_decoders"]
 
 
@@ -113,6 +113,13 @@ def _person_arrays(frames, D, p_max):
         o, g = person_targets(f, D)
         off[k, : f.n_people], grp[k, : f.n_people] = o, g
     return off, grp
+
+
+def weighted_heatmap_loss(out, target, weights):
+    """The loss :func:`fit` minimises: each example's mean squared error over its heatmap's
+    cells, averaged over the batch with ``weights`` (:func:`example_weights`; only their
+    ratios matter). Tensors ``(B, cells)``, ``(B, cells)`` and ``(B,)``; a 0-d tensor."""
+    return (((out - target) ** 2).mean(dim=1) * weights).sum() / weights.sum()
 
 
 def _person_loss(per, off, grp, mask):
@@ -276,7 +283,7 @@ def fit(train_frames: Sequence, val_frames: Sequence, extent, room_image=None, c
                 b = perm[s:s + cfg.batch_size]
                 x, m, r, y, wb, off, grp = (t[b] for t in tr)
                 out, per = net.forward_all(x, m, r)
-                loss = (((out - y) ** 2).mean(dim=1) * wb).sum() / wb.sum()
+                loss = weighted_heatmap_loss(out, y, wb)
                 if per is not None:
                     loss = loss + cfg.person_weight * _person_loss(per, off, grp, m)
                 yield loss, len(b)
