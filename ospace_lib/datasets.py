@@ -28,7 +28,7 @@ from typing import Sequence
 import numpy as np
 
 from .validation import (MAX_POSITION, UNIT_FIXES, UnitsWarning, _stacklevel_outside_library, check_groups, check_ids,
-                         check_positions, units_problems, wrap_angle)
+                         check_positions, timestamp_value, units_problems, wrap_angle)
 
 __all__ = [
     "DatasetError",
@@ -120,6 +120,9 @@ class Frame:
 
     def __post_init__(self, check_units):
         where = f"frame {self.timestamp!r}"
+        t = timestamp_value(self.timestamp)
+        if t is not None and not t.is_finite():      # a NaN matches no frame and writes no JSON
+            raise ValueError(f"{where}: the timestamp is not a finite number")
         # the raw yaw is checked (units included) before it is wrapped: 270 degrees wrapped
         # to radians would no longer look like degrees
         try:

@@ -412,6 +412,9 @@ def test_frame_validation():
         Frame(timestamp=0, ids=[1, 2], xy=[[0, 0]], yaw=[0, 0])
     with pytest.raises(ValueError, match=r"frame 12.5: positions and orientations must be finite"):
         Frame(timestamp=12.5, ids=[1, 2], xy=[[0, np.nan], [1, 0]], yaw=[0, 3])
+    for bad in (float("nan"), np.inf, np.float32("nan"), "nan"):    # it would match no frame, and write no JSON
+        with pytest.raises(ValueError, match="the timestamp is not a finite number"):
+            Frame(timestamp=bad, ids=[1, 2], xy=[[0, 0], [1, 0]], yaw=[0, 3])
     f = Frame(timestamp=0, ids=[1, 2, 3], xy=np.zeros((3, 2)), yaw=[0, 0, 0], groups=((3, 1), (2,)))
     assert f.conversational_groups == [(3, 1)]
     assert f.group_labels().tolist() == [0, 1, 0]
