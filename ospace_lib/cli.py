@@ -145,7 +145,7 @@ def _named(ds, detect):
 
 def cmd_score(args):
     from .datasets import NoAnnotationsError
-    from .predictions import parse_frames, score_prediction_file
+    from .predictions import parse_frames, read_predictions, score_prediction_file, stray_records
 
     try:
         ds = _load(args.data, args.angle)
@@ -157,6 +157,16 @@ def cmd_score(args):
     except ValueError as e:
         raise CliError(str(e)) from None
     res = score_prediction_file(ds, args.pred, sl)
+    # records beyond the annotated frames are fine for unannotated frames (predict
+    # --all-frames), not for frames that the recording does not have
+    preds = read_predictions(args.pred)
+    if stray_records(preds, ds.frames):
+        stray = stray_records(preds, _load(args.data, args.angle, annotated_only=False).frames)
+        if stray:
+            more = f" and {len(stray) - 3} more" if len(stray) > 3 else ""
+            raise CliError(f"{args.pred}: {len(stray)} record(s) of timestamps that are no frame of "
+                           f"{ds.path or ds.name}, {', '.join(map(str, stray[:3]))}{more} "
+                           "(predictions of another recording?)")
     print(json.dumps(res, indent=None if args.compact else 2))
     _print_notes(ds)
 

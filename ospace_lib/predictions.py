@@ -18,7 +18,7 @@ from .groups import repeated_members
 from .metrics import score_both
 from .validation import output_file, timestamp_value
 
-__all__ = ["PredictionError", "write_predictions", "read_predictions", "groups_for_frames",
+__all__ = ["PredictionError", "write_predictions", "read_predictions", "groups_for_frames", "stray_records",
            "score_prediction_file", "parse_frames", "check_frames"]
 
 
@@ -124,6 +124,13 @@ def groups_for_frames(preds: dict, frames: Sequence, source="predictions") -> li
                                   f"{len(present)} people (predictions of another recording?)")
         out.append(groups)
     return out
+
+
+def stray_records(preds: dict, frames: Sequence) -> list:
+    """The timestamps of ``preds`` (from :func:`read_predictions`) that are none of
+    ``frames``', in the file's order."""
+    known = {_key(f.timestamp) for f in frames}
+    return [k for k in preds if k not in known]
 
 
 def parse_frames(spec: str | None) -> slice:

@@ -443,3 +443,20 @@ def test_messages_say_what_is_wrong_with_a_recording_or_a_prediction(tmp_path, c
     assert main(["score", "--data", str(rec), "--pred", str(pred)]) == 2
     assert capsys.readouterr().err == (f"error: {rec / 'group_names.txt'}: line 1: person 1 is listed twice in "
                                        "the group [1, 1, 2]\n")
+
+
+def test_score_refuses_records_of_frames_the_recording_does_not_have(tmp_path, capsys):
+    """A record of an unannotated frame (predict --all-frames) is not scored; a record of a
+    frame that is not there at all comes from another recording, and says so."""
+    rec = _annotated_pair(tmp_path / "rec")
+    with open(rec / "features.txt", "a") as fh:
+        fh.write("4.0 ID_001 1.0 1.0 0.0 ID_002 2.0 1.0 3.1416\n")     # tracked, not annotated
+    pred = tmp_path / "p.jsonl"
+    lines = "".join(f'{{"timestamp": {t}.0, "groups": [[1, 2]]}}\n' for t in (1, 2, 3, 4))
+    pred.write_text(lines)
+    assert main(["score", "--compact", "--data", str(rec), "--pred", str(pred)]) == 0
+    assert json.loads(capsys.readouterr().out)["T=1"]["f1"] == 1.0
+    pred.write_text(lines + '{"timestamp": 5.0, "groups": [[1, 2]]}\n')
+    assert main(["score", "--compact", "--data", str(rec), "--pred", str(pred)]) == 2
+    assert capsys.readouterr().err == (f"error: {pred}: 1 record(s) of timestamps that are no frame of {rec}, 5.0 "
+                                       "(predictions of another recording?)\n")
