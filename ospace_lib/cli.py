@@ -390,7 +390,7 @@ def main(argv=None) -> int:
     from .fetch import FetchError
     from .model import MobileNetWeightsError
     from .predictions import PredictionError
-    from .validation import OutputError
+    from .validation import OutputError, ParameterError
 
     args = build_parser().parse_args(_slices_joined(sys.argv[1:] if argv is None else argv))
     with warnings.catch_warnings():
@@ -398,7 +398,7 @@ def main(argv=None) -> int:
         warnings.showwarning = lambda message, category, *_a, **_k: print(
             f"warning: {message}", file=sys.stderr)
         return _run(args, DatasetError, FetchError, PredictionError, MobileNetWeightsError, CheckpointError,
-                    OutputError)
+                    OutputError, ParameterError)
 
 
 def _run(args, *mine) -> int:

@@ -27,7 +27,7 @@ import numpy as np
 
 __all__ = ["wrap_angle", "check_positions", "check_ids", "units_problems", "UnitsWarning",
            "UNIT_FIXES", "CM_SUSPECT_M", "DEG_SUSPECT_RAD", "DEG_FRACTIONAL_SHARE", "DEG_FRACTIONAL_SUSPECT", "check_extent", "check_points", "check_positive",
-           "check_image_size", "scalar_timestamp", "timestamp_value", "check_output_path", "output_file", "OutputError", "check_annotated", "ParameterError",
+           "check_image_size", "check_switch", "check_number", "check_whole", "scalar_timestamp", "timestamp_value", "check_output_path", "output_file", "OutputError", "check_annotated", "ParameterError",
            "check_groups", "person_id", "person_ids"]
 
 #: Positions whose typical nearest-neighbour distance (the median over people of the
@@ -524,6 +524,37 @@ def check_positive(v, name) -> float:
     if not (math.isfinite(f) and f > 0):
         raise ValueError(f"{name} must be a positive finite number, got {v!r}")
     return f
+
+
+def check_switch(v, name) -> bool:
+    """A constructor's on/off parameter: True or False (a numpy bool, 0 or 1 too), never a
+    string such as ``"false"``, which ``bool()`` would turn on."""
+    if isinstance(v, (bool, np.bool_)) or (isinstance(v, numbers.Integral) and v in (0, 1)):
+        return bool(v)
+    raise ParameterError(f"{name} must be True or False, got {v!r}", name)
+
+
+def check_number(v, name) -> float:
+    """A constructor's real-valued parameter as a float (its range is the caller's to
+    check), or a ParameterError that names it; a bool or a string is not a number."""
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+        raise ParameterError(f"{name} must be a number, got {v!r}", name)
+    return float(v)
+
+
+def check_whole(v, name, lo=None, hi=None) -> int:
+    """A constructor's whole-number parameter as an int, within ``[lo, hi]`` where given
+    (an int, or a float like 3.0; not a bool, a fraction or a string), or a ParameterError
+    that names it."""
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) or not math.isfinite(v) \
+            or float(v) != int(v):
+        raise ParameterError(f"{name} must be a whole number, got {v!r}", name)
+    i = int(v)
+    if (lo is not None and i < lo) or (hi is not None and i > hi):
+        span = f"from {lo} to {hi}" if lo is not None and hi is not None else \
+            (f"at least {lo}" if lo is not None else f"at most {hi}")
+        raise ParameterError(f"{name} must be a whole number {span}, got {v!r}", name)
+    return i
 
 
 def check_image_size(size) -> tuple:

@@ -240,3 +240,14 @@ def test_the_cut_is_never_tuned_on_frames_without_annotations(cocktail):
     det.thresholds_ = {"2/3": 0.2, "1": 0.8}
     assert det.fit(train).thresholds_ == {"2/3": 0.5, "1": 0.5}
     assert det.fit(train, None).thresholds_ == {"2/3": 0.5, "1": 0.5}
+
+
+def test_bad_hyper_parameters_are_named():
+    """Each refused in the constructor, by name, rather than deep inside scikit-learn at fit."""
+    for kw, message in (({"seed": -1}, "seed must be a whole number from 0 to 4294967295, got -1"),   # sklearn's range
+                        ({"seed": 2 ** 40}, "seed must be a whole number from 0 to 4294967295"),
+                        ({"max_iter": "3"}, "max_iter must be a whole number, got '3'"),
+                        ({"learning_rate": True}, "learning_rate must be a number, got True")):
+        with pytest.raises(ValueError, match=message):
+            AffinityDetector(**kw)
+    assert AffinityDetector(seed=np.uint32(2 ** 32 - 1), max_iter=5.0).get_params()["seed"] == 2 ** 32 - 1

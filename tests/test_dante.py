@@ -274,6 +274,19 @@ def test_bad_arguments_are_refused(trained, cocktail):
                {"lr": 0}, {"batch_size": 1}, {"l2": float("nan")}):
         with pytest.raises(ValueError):
             DanteDetector(**kw)
+    # each named, never turned into something else: "false" is not True, True is not a width of 1
+    for kw, message in (({"symmetric": "false"}, "symmetric must be True or False, got 'false'"),
+                        ({"flip": "no"}, "flip must be True or False"), ({"context": 2}, "context must be True"),
+                        ({"dyad_filters": [True, 3]}, "dyad_filters must be a sequence of layer widths"),
+                        ({"dropout": "a"}, "dropout must be a number, got 'a'"),
+                        ({"max_epochs": 2.5}, "max_epochs must be a whole number"),
+                        ({"seed": 2 ** 64}, "seed must be a whole number from -9223372036854775808 to "
+                                            "18446744073709551615"),       # torch's generator would overflow
+                        ({"threads": 0}, "threads must be a whole number at least 1")):
+        with pytest.raises(ValueError, match=message):
+            DanteDetector(**kw)
+    d = DanteDetector(seed=np.int64(-3), flip=np.bool_(False), max_epochs=5.0, context=0)
+    assert (d.seed, d.flip, d.max_epochs, d.context) == (-3, False, 5, False)
     with pytest.raises(ValueError, match="select"):
         DanteDetector().fit(cocktail.frames[:10], cocktail.frames[10:12], select="test")
     with pytest.raises(ValueError, match="no annotated groups"):

@@ -68,7 +68,8 @@ from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres
 from ..groups import labels_to_groups
 from ..metrics import T_ALL, T_CARD, Score, match_frame
 from ..neighbourhoods import neighbourhoods
-from ..validation import check_annotated, check_positions, frame_positions, naming_frame
+from ..validation import (check_annotated, check_number, check_positions, check_switch, check_whole, frame_positions,
+                          naming_frame)
 
 __all__ = ["pair_features", "mirror", "pair_targets", "dominant_sets", "groups_from_sets", "DanteDetector",
            "CHECKPOINT_KIND", "FEATURES", "THRESHOLDS", "DS_TOL", "DS_MAX_ITER", "DS_SUPPORT"]
@@ -374,6 +375,8 @@ def _torch_threads(n):
 
 def _tuple_of_widths(name, v) -> tuple:
     try:
+        if isinstance(v, (str, bytes)) or any(isinstance(w, (bool, np.bool_, str)) for w in v):
+            raise TypeError
         t = tuple(int(w) for w in v)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a sequence of layer widths, got {v!r}") from None
@@ -535,22 +538,20 @@ class DanteDetector(Detector):
         self.dyad_filters = _tuple_of_widths("dyad_filters", dyad_filters)
         self.context_filters = _tuple_of_widths("context_filters", context_filters)
         self.dense_units = _tuple_of_widths("dense_units", dense_units)
-        self.dropout = float(dropout)
-        self.l2 = float(l2)
-        self.symmetric = bool(symmetric)
-        self.context = bool(context)
-        self.lr = float(lr)
-        self.lr_decay = float(lr_decay)
-        self.clip_value = float(clip_value)
-        self.batch_size = int(batch_size)
-        self.max_epochs = int(max_epochs)
-        self.patience = int(patience)
-        self.flip = bool(flip)
-        self.stride = float(stride)
-        self.seed = int(seed)
-        self.threads = None if threads is None else int(threads)
-        if self.threads is not None and self.threads < 1:
-            raise ValueError(f"threads must be None or >= 1, got {threads!r}")
+        self.dropout = check_number(dropout, "dropout")
+        self.l2 = check_number(l2, "l2")
+        self.symmetric = check_switch(symmetric, "symmetric")
+        self.context = check_switch(context, "context")
+        self.lr = check_number(lr, "lr")
+        self.lr_decay = check_number(lr_decay, "lr_decay")
+        self.clip_value = check_number(clip_value, "clip_value")
+        self.batch_size = check_whole(batch_size, "batch_size")
+        self.max_epochs = check_whole(max_epochs, "max_epochs")
+        self.patience = check_whole(patience, "patience")
+        self.flip = check_switch(flip, "flip")
+        self.stride = check_number(stride, "stride")
+        self.seed = check_whole(seed, "seed", -2 ** 63, 2 ** 64 - 1)      # what torch's generator takes
+        self.threads = None if threads is None else check_whole(threads, "threads", 1)
         if not all(np.isfinite(v) for v in (self.dropout, self.l2, self.lr, self.lr_decay, self.clip_value,
                                             self.stride)):
             raise ValueError("hyper-parameters must be finite numbers")

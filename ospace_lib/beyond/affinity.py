@@ -33,7 +33,7 @@ from .._compiled import speedups
 from ..baselines.gcff import FRAME_REACH, GCFF, _split_segments
 from ..checkpoint import CheckpointError, build_detector, check_thresholds, register_kind, require, write_checkpoint
 from ..detection import T_KEYS, Detection, Detector, as_frames, proposal_centres, same_exactly
-from ..validation import check_annotated, check_positions, frame_positions
+from ..validation import check_annotated, check_number, check_positions, check_whole, frame_positions
 from ..groups import labels_to_groups
 from ..metrics import score_both
 from ..neighbourhoods import close_pairs, components, neighbourhoods, triu_pairs
@@ -558,15 +558,15 @@ class AffinityDetector(Detector):
 
     def __init__(self, max_iter: int = 200, learning_rate: float = 0.1, stride: float = 0.7,
                  gcff_grid=GCFF_GRID, gcff_iter: int = 10, seed: int = 0):
-        self.max_iter = int(max_iter)
-        self.learning_rate = float(learning_rate)
-        self.stride = float(stride)
+        self.max_iter = check_whole(max_iter, "max_iter")
+        self.learning_rate = check_number(learning_rate, "learning_rate")
+        self.stride = check_number(stride, "stride")
         grid = tuple((float(s), float(m)) for s, m in gcff_grid)
         # the value given is kept where it already is this tuple, so that scikit-learn's
         # ``clone`` finds its own parameter back (it checks identity)
         self.gcff_grid = gcff_grid if same_exactly(gcff_grid, grid) else grid
-        self.gcff_iter = int(gcff_iter)
-        self.seed = int(seed)
+        self.gcff_iter = check_whole(gcff_iter, "gcff_iter")
+        self.seed = check_whole(seed, "seed", 0, 2 ** 32 - 1)      # what scikit-learn's random_state takes
         if not (self.max_iter >= 1 and 0 < self.learning_rate < np.inf and 0 < self.stride < np.inf
                 and self.gcff_iter >= 1 and self.gcff_grid
                 and all(0 < v < np.inf for setting in self.gcff_grid for v in setting)):
