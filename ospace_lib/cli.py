@@ -176,7 +176,7 @@ def _writable(path, ds=None, *more) -> Path:
     dataset ``ds`` (and ``more`` files read), the output may not be one of its files."""
     from .validation import check_output_path
 
-    inputs = (ds.source_files() if ds is not None else []) + [Path(m) for m in more if m and Path(m).is_file()]
+    inputs = (ds.source_files() if ds is not None else []) + [m for m in more if m]
     try:
         return check_output_path(path, inputs)
     except ValueError as e:

@@ -94,7 +94,6 @@ import sys
 import warnings
 from collections import deque
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -552,17 +551,7 @@ class GroupTracker:
             raise ValueError(f"frame {timestamp!r}: observe_affinity needs a detector that clusters pair "
                              f"probabilities (groups_from_affinity, as the pair detector has); "
                              f"{type(self.detector).__name__} has none")
-        A = np.array(affinity, dtype=float)
-        if A.ndim == 2 and A.shape[0] == A.shape[1] and np.all(np.isfinite(A)):
-            # what a pair detector gives: probabilities, the same both ways (the shape and
-            # NaN are checked with the frame's ids, below)
-            if A.size and (A.min() < 0 or A.max() > 1):
-                raise ValueError(f"frame {timestamp!r}: affinity holds values outside [0, 1] "
-                                 f"({A.min():g} to {A.max():g}); it is a matrix of pair probabilities")
-            if not np.allclose(A, A.T, rtol=0, atol=1e-6):
-                raise ValueError(f"frame {timestamp!r}: affinity is not symmetric (the largest difference between "
-                                 f"A[i, j] and A[j, i] is {np.abs(A - A.T).max():g}); a pair has one probability")
-        return self._observe_affinity(timestamp, self._admit(timestamp, ids), A)
+        return self._observe_affinity(timestamp, self._admit(timestamp, ids), affinity)
 
     def _observe_affinity(self, timestamp, ids, affinity) -> TrackedFrame:
         """:meth:`observe_affinity` of a frame whose ``ids`` :meth:`_admit` has passed."""
@@ -576,6 +565,13 @@ class GroupTracker:
             raise ValueError(f"frame {timestamp!r}: affinity has shape {A.shape}, expected ({len(ids)}, {len(ids)})")
         if not np.all(np.isfinite(A)):
             raise ValueError(f"frame {timestamp!r}: affinity has NaN or infinite entries")
+        # what every pair detector gives: probabilities, the same both ways
+        if A.size and (A.min() < 0 or A.max() > 1):
+            raise ValueError(f"frame {timestamp!r}: affinity holds values outside [0, 1] "
+                             f"({A.min():g} to {A.max():g}); it is a matrix of pair probabilities")
+        if not np.allclose(A, A.T, rtol=0, atol=1e-6):
+            raise ValueError(f"frame {timestamp!r}: affinity is not symmetric (the largest difference between "
+                             f"A[i, j] and A[j, i] is {np.abs(A - A.T).max():g}); a pair has one probability")
         self._after_gap()
         if self.margin:
             A = self._hysteresis(ids, A)
@@ -874,8 +870,7 @@ def cmd_track(args) -> None:
     except ParameterError as e:   # the parameter's own option, where the command line has one
         raise DatasetError(_as_option(e)) from None
     try:
-        read = ds.source_files() + ([Path(args.method)] if Path(args.method).is_file() else [])  # a checkpoint
-        out = check_output_path(args.out, read)
+        out = check_output_path(args.out, ds.source_files() + [args.method])    # --method: maybe a checkpoint
     except ValueError as e:
         raise DatasetError(str(e)) from None
     with output_file(out) as fh:        # all or nothing: a frame refused leaves an earlier file as it was

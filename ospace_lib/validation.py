@@ -254,14 +254,14 @@ class OutputError(OSError):
 def check_output_path(path, inputs=()) -> Path:
     """An output file's ``path``, its folder made and checked writable, before a long run
     writes it (so that a run is not lost at its end); a ValueError says why it cannot be.
-    ``inputs`` are the files the run reads: the output may not be one of them (a
-    recording overwritten by its own predictions is lost)."""
+    ``inputs`` are what the run reads (those that are not files, say a pretrained name, are
+    passed over): the output may not be one of them (a recording overwritten by its own
+    predictions is lost)."""
     path = Path(path)
     if path.is_dir():
         raise ValueError(f"{path}: is a folder; give a file name for the output")
-    for src in inputs:
-        src = Path(src)
-        if path.exists() and src.exists() and os.path.samefile(path, src) or path.resolve() == src.resolve():
+    for src in map(Path, inputs):
+        if src.is_file() and path.exists() and os.path.samefile(path, src):
             raise ValueError(f"{path}: is a file this command reads ({src}); give another file for the output")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
