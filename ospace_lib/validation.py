@@ -546,8 +546,9 @@ def check_whole(v, name, lo=None, hi=None) -> int:
     """A constructor's whole-number parameter as an int, within ``[lo, hi]`` where given
     (an int, or a float like 3.0; not a bool, a fraction or a string), or a ParameterError
     that names it."""
-    if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) or not math.isfinite(v) \
-            or float(v) != int(v):
+    # an int is whole as it is (a float could not even hold 10**400); a float must be whole
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) or (
+            not isinstance(v, numbers.Integral) and not (math.isfinite(v) and float(v).is_integer())):
         raise ParameterError(f"{name} must be a whole number, got {v!r}", name)
     i = int(v)
     if (lo is not None and i < lo) or (hi is not None and i > hi):

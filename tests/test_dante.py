@@ -282,6 +282,8 @@ def test_bad_arguments_are_refused(trained, cocktail):
                         ({"max_epochs": 2.5}, "max_epochs must be a whole number"),
                         ({"seed": 2 ** 64}, "seed must be a whole number from -9223372036854775808 to "
                                             "18446744073709551615"),       # torch's generator would overflow
+                        ({"seed": 2 ** 64 + 1}, "seed must be a whole number from"),  # whole, though no float holds it
+                        ({"seed": 10 ** 400}, "seed must be a whole number from"),
                         ({"threads": 0}, "threads must be a whole number at least 1")):
         with pytest.raises(ValueError, match=message):
             DanteDetector(**kw)
